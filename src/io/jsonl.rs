@@ -1,0 +1,170 @@
+//! The JSON Lines case format of `musclewrap eval`: one case a line in, one result a line out,
+//! in input order. All points of a case are in one frame, the case frame (README.md, "eval").
+
+use nalgebra::Vector3;
+use serde_json::{json, Map, Value};
+
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Sphere, WrapResult};
+
+/// One parsed case: an obstacle set and its two bounding points, in the case frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    /// The case's `id`, echoed back as given (any JSON value; null when absent).
+    pub id: Value,
+    /// The obstacle set.
+    pub obstacle: ObstacleSet,
+    /// Bounding-fixed via point at the start of the path.
+    pub p: Vector3<f64>,
+    /// Bounding-fixed via point at the end of the path.
+    pub s: Vector3<f64>,
+}
+
+/// Reads one case from a JSON text. On failure returns the id (when it could be read) with
+/// the error, whose message names the field.
+pub fn parse_case(line: &str) -> std::result::Result<Case, (Value, Box<Error>)> {
+    let v: Value = serde_json::from_str(line)
+        .map_err(|e| (Value::Null, Box::new(Error::invalid("case", short(line), e.to_string()))))?;
+    let id = v.get("id").cloned().unwrap_or(Value::Null);
+    let parse = || -> Result<Case> {
+        let obj = v.as_object().ok_or_else(|| Error::invalid("case", short(line), "must be a JSON object"))?;
+        let obstacle = parse_obstacle(field(obj, "obstacle", "obstacle")?)?;
+        let p = vec3(field(obj, "p", "p")?, "p")?;
+        let s = vec3(field(obj, "s", "s")?, "s")?;
+        Ok(Case { id: id.clone(), obstacle, p, s })
+    };
+    parse().map_err(|e| (id.clone(), Box::new(e)))
+}
+
+fn short(line: &str) -> String {
+    let mut s: String = line.chars().take(60).collect();
+    if line.chars().count() > 60 {
+        s.push('…');
+    }
+    s
+}
+
+fn field<'a>(obj: &'a Map<String, Value>, key: &str, path: &str) -> Result<&'a Value> {
+    obj.get(key).ok_or_else(|| Error::invalid(path, "missing", "is required"))
+}
+
+fn number(v: &Value, path: &str) -> Result<f64> {
+    v.as_f64().ok_or_else(|| Error::invalid(path, v, "must be a number"))
+}
+
+fn vec3(v: &Value, path: &str) -> Result<Vector3<f64>> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| Error::invalid(path, v, "must be an array of three numbers"))?;
+    let mut out = Vector3::zeros();
+    for (i, c) in a.iter().enumerate() {
+        out[i] = number(c, &format!("{path}[{i}]"))?;
+        if !out[i].is_finite() {
+            return Err(Error::invalid(format!("{path}[{i}]"), out[i], "must be a finite number"));
+        }
+    }
+    Ok(out)
+}
+
+/// A frame `{"origin": [..], "x": [..], "z": [..]}`, each member optional (origin 0, z = +z,
+/// x chosen perpendicular to z when absent); absent frame = identity.
+fn parse_frame(v: Option<&Value>, path: &str) -> Result<Frame> {
+    let Some(v) = v else {
+        return Ok(Frame::IDENTITY);
+    };
+    let obj = v.as_object().ok_or_else(|| Error::invalid(path, v, "must be an object with origin, x and z"))?;
+    for key in obj.keys() {
+        if !["origin", "x", "z"].contains(&key.as_str()) {
+            return Err(Error::invalid(format!("{path}.{key}"), "present", "unknown field (expected origin, x, z)"));
+        }
+    }
+    let origin =
+        obj.get("origin").map(|o| vec3(o, &format!("{path}.origin"))).transpose()?.unwrap_or_else(Vector3::zeros);
+    let z = obj.get("z").map(|o| vec3(o, &format!("{path}.z"))).transpose()?.unwrap_or_else(Vector3::z);
+    match obj.get("x") {
+        Some(x) => Frame::from_x_z(path, origin, vec3(x, &format!("{path}.x"))?, z),
+        None => Frame::from_z(path, origin, z),
+    }
+}
+
+fn radius(obj: &Map<String, Value>, path: &str) -> Result<f64> {
+    number(field(obj, "radius", &format!("{path}.radius"))?, &format!("{path}.radius"))
+}
+
+fn parse_obstacle(v: &Value) -> Result<ObstacleSet> {
+    let obj = v.as_object().ok_or_else(|| Error::invalid("obstacle", v, "must be an object"))?;
+    let kind = field(obj, "type", "obstacle.type")?;
+    let kind = kind.as_str().ok_or_else(|| Error::invalid("obstacle.type", kind, "must be a string"))?;
+    let frame = || parse_frame(obj.get("frame"), "obstacle.frame");
+    Ok(match kind {
+        "sphere" => ObstacleSet::Sphere(Sphere::new("obstacle", radius(obj, "obstacle")?, frame()?)?),
+        "cylinder" => ObstacleSet::Cylinder(Cylinder::new("obstacle", radius(obj, "obstacle")?, frame()?)?),
+        "capped_cylinder" => {
+            ObstacleSet::CappedCylinder(CappedCylinder::new("obstacle", radius(obj, "obstacle")?, frame()?)?)
+        }
+        "double_cylinder" => {
+            let cyl = |key: &str| -> Result<Cylinder> {
+                let path = format!("obstacle.{key}");
+                let c = field(obj, key, &path)?;
+                let c =
+                    c.as_object().ok_or_else(|| Error::invalid(&path, c, "must be an object with radius and frame"))?;
+                Cylinder::new(&path, radius(c, &path)?, parse_frame(c.get("frame"), &format!("{path}.frame"))?)
+            };
+            ObstacleSet::DoubleCylinder(DoubleCylinder { u: cyl("u")?, v: cyl("v")? })
+        }
+        other => {
+            return Err(Error::invalid(
+                "obstacle.type",
+                other,
+                "unknown obstacle set (expected sphere, cylinder, double_cylinder, capped_cylinder)",
+            ))
+        }
+    })
+}
+
+/// The result line of a case: points in the case frame; `iterations`/`converged` for the
+/// iterative sets, `active` for the double cylinder, `fallback` for the capped cylinder.
+pub fn result_json(id: &Value, obstacle: &ObstacleSet, w: &WrapResult) -> Value {
+    let mut out = json!({
+        "id": id,
+        "length": w.length,
+        "status": w.status.as_str(),
+        "pierces": w.pierces,
+        "points": w.points().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        "segments": w.segments(),
+    });
+    let m = out.as_object_mut().expect("built as an object");
+    if let Some(solve) = w.solve {
+        m.insert("iterations".into(), solve.iterations.into());
+        m.insert("converged".into(), solve.converged.into());
+    }
+    if let Some(active) = w.active {
+        m.insert("active".into(), json!(active));
+    }
+    if matches!(obstacle, ObstacleSet::CappedCylinder(_)) {
+        m.insert("fallback".into(), w.fallback.into());
+    }
+    out
+}
+
+/// The line written for a case that could not be evaluated.
+pub fn error_json(id: &Value, error: &Error) -> Value {
+    json!({ "id": id, "error": error.to_string() })
+}
+
+/// Evaluates one input line: `Ok` with the result line, or `Err` with the error line.
+pub fn eval_line(line: &str) -> std::result::Result<Value, Value> {
+    let case = parse_case(line).map_err(|(id, e)| error_json(&id, &e))?;
+    match case.obstacle.wrap(&case.p, &case.s) {
+        Ok(w) if w.length.is_finite() && w.points().iter().all(|p| p.iter().all(|c| c.is_finite())) => {
+            Ok(result_json(&case.id, &case.obstacle, &w))
+        }
+        Ok(_) => Err(error_json(
+            &case.id,
+            &Error::invalid("case", &case.id, "the path came out non-finite (a bug: please report it)"),
+        )),
+        Err(e) => Err(error_json(&case.id, &e)),
+    }
+}

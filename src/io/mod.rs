@@ -1,0 +1,3 @@
+//! Files in and out: JSON Lines cases for `musclewrap eval`.
+
+pub mod jsonl;

@@ -1,0 +1,282 @@
+//! The CPU reference of Garner & Pandy's obstacle-set method, in f64: one file per obstacle
+//! set, each function working in its obstacle's own frame, and [`ObstacleSet`] to dispatch over
+//! them from any parent frame.
+//!
+//! Every function here is total: for any finite input it returns a [`WrapResult`] whose numbers
+//! are finite. Inputs that cannot describe geometry are rejected when an obstacle is built
+//! ([`Sphere::new`], ...) or when a path is asked for ([`ObstacleSet::wrap`]).
+
+pub mod capped_cylinder;
+pub mod cylinder;
+pub mod double_cylinder;
+pub mod sphere;
+pub mod tangency;
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+use crate::frame::{check_finite, Frame};
+
+/// The most via points a path can have (P, Q, G, H, T, S of the double cylinder).
+pub const MAX_POINTS: usize = 6;
+
+/// What kind of path the obstacle set produced (DESIGN.md, "Status").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// The obstacle via points are inactive (A.2): the path is the straight line PS.
+    Straight,
+    /// The obstacle via points are active: the path wraps the obstacle.
+    Wrapped,
+    /// A bounding point lies inside the obstacle, so no tangent exists: the path is reported
+    /// straight and flagged.
+    Inside,
+}
+
+impl Status {
+    /// The name used in files: `straight`, `wrapped` or `inside`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Straight => "straight",
+            Status::Wrapped => "wrapped",
+            Status::Inside => "inside",
+        }
+    }
+}
+
+/// How an iterative obstacle set's root solve went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Solve {
+    /// Iterations (double cylinder: Newton steps; capped cylinder: root-solver steps of (F.9)).
+    pub iterations: u32,
+    /// Whether the solve met its tolerance.
+    pub converged: bool,
+}
+
+/// One muscle path over an obstacle set: its length, status and via points, P first, S last.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrapResult {
+    /// Total path length, the sum of [`WrapResult::segments`].
+    pub length: f64,
+    /// Straight, wrapped or inside.
+    pub status: Status,
+    /// True when the reported path is a straight line that cuts the obstacle's solid (a path
+    /// the rule of (A.2) makes straight although it passes through the bone, or an `Inside`
+    /// case).
+    pub pierces: bool,
+    /// For iterative sets, how the root solve went.
+    pub solve: Option<Solve>,
+    /// For the double cylinder: whether the path contacts U and V.
+    pub active: Option<[bool; 2]>,
+    /// For the capped cylinder: the decision tree of Appendix F had no valid answer and the
+    /// shortest valid path among the candidates was returned instead.
+    pub fallback: bool,
+    points: [Vector3<f64>; MAX_POINTS],
+    segments: [f64; MAX_POINTS - 1],
+    n_points: u8,
+}
+
+impl WrapResult {
+    /// The straight line from `p` to `s`.
+    pub fn straight(p: Vector3<f64>, s: Vector3<f64>, status: Status, pierces: bool) -> WrapResult {
+        let mut r = WrapResult::from_path(&[p, s], &[(s - p).norm()]);
+        r.status = status;
+        r.pierces = pierces;
+        r
+    }
+
+    /// A wrapped path through `points` (P first, S last) with the given segment lengths
+    /// (straight pieces and arcs alike); the length is their sum.
+    pub fn wrapped(points: &[Vector3<f64>], segments: &[f64]) -> WrapResult {
+        WrapResult::from_path(points, segments)
+    }
+
+    fn from_path(points: &[Vector3<f64>], segments: &[f64]) -> WrapResult {
+        assert!(points.len() >= 2 && points.len() <= MAX_POINTS && segments.len() + 1 == points.len());
+        let mut r = WrapResult {
+            length: segments.iter().sum(),
+            status: Status::Wrapped,
+            pierces: false,
+            solve: None,
+            active: None,
+            fallback: false,
+            points: [Vector3::zeros(); MAX_POINTS],
+            segments: [0.0; MAX_POINTS - 1],
+            n_points: points.len() as u8,
+        };
+        r.points[..points.len()].copy_from_slice(points);
+        r.segments[..segments.len()].copy_from_slice(segments);
+        r
+    }
+
+    /// The via points of the path in order, from the input P to the input S.
+    pub fn points(&self) -> &[Vector3<f64>] {
+        &self.points[..self.n_points as usize]
+    }
+
+    /// The length of each piece between consecutive points (straight or arc).
+    pub fn segments(&self) -> &[f64] {
+        &self.segments[..self.n_points as usize - 1]
+    }
+
+    /// The same path with every point mapped by `f` (a change of frame or a mirror).
+    pub fn map_points(mut self, f: impl Fn(&Vector3<f64>) -> Vector3<f64>) -> WrapResult {
+        for p in &mut self.points[..self.n_points as usize] {
+            *p = f(p);
+        }
+        self
+    }
+
+    /// The same path walked from S to P.
+    pub fn reversed(mut self) -> WrapResult {
+        let n = self.n_points as usize;
+        self.points[..n].reverse();
+        self.segments[..n - 1].reverse();
+        self
+    }
+}
+
+fn check_radius(field: &str, r: f64, signed: bool) -> Result<()> {
+    if !r.is_finite() {
+        return Err(Error::invalid(field, r, "a radius must be a finite number"));
+    }
+    if r == 0.0 {
+        return Err(Error::invalid(field, r, "a radius must not be zero"));
+    }
+    if !signed && r < 0.0 {
+        return Err(Error::invalid(field, r, "a sphere's radius must be positive (Appendix C)"));
+    }
+    Ok(())
+}
+
+/// A sphere (Appendix C): centre at its frame's origin, radius > 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    radius: f64,
+    frame: Frame,
+}
+
+impl Sphere {
+    /// A sphere of the given radius; `field` names it in errors.
+    pub fn new(field: &str, radius: f64, frame: Frame) -> Result<Sphere> {
+        check_radius(&format!("{field}.radius"), radius, false)?;
+        Ok(Sphere { radius, frame })
+    }
+    /// Radius (> 0).
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// Frame: origin at the centre.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// An infinite cylinder (Appendix D): axis along its frame's z, signed radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder {
+    radius: f64,
+    frame: Frame,
+}
+
+impl Cylinder {
+    /// A cylinder of the given signed radius; `field` names it in errors.
+    pub fn new(field: &str, radius: f64, frame: Frame) -> Result<Cylinder> {
+        check_radius(&format!("{field}.radius"), radius, true)?;
+        Ok(Cylinder { radius, frame })
+    }
+    /// Signed radius: > 0 wraps counter-clockwise about the frame's +z.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// Frame: origin on the axis, z along it.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// Two cylinders wrapped in turn, U first, with no bounding point between them (Appendix E).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DoubleCylinder {
+    /// The cylinder the path meets first.
+    pub u: Cylinder,
+    /// The cylinder the path meets second.
+    pub v: Cylinder,
+}
+
+/// A semi-infinite cylinder capped by a sphere of the same radius (Appendix F): frame origin
+/// at the sphere's centre on the axis, +z along the axis towards the sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CappedCylinder {
+    radius: f64,
+    frame: Frame,
+}
+
+impl CappedCylinder {
+    /// A capped cylinder of the given signed radius; `field` names it in errors.
+    pub fn new(field: &str, radius: f64, frame: Frame) -> Result<CappedCylinder> {
+        check_radius(&format!("{field}.radius"), radius, true)?;
+        Ok(CappedCylinder { radius, frame })
+    }
+    /// Signed radius of both sections.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// Frame: origin at the sphere's centre, +z towards the sphere.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// One of Garner & Pandy's four obstacle sets, placed in a parent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ObstacleSet {
+    /// Appendix C.
+    Sphere(Sphere),
+    /// Appendix D.
+    Cylinder(Cylinder),
+    /// Appendix E.
+    DoubleCylinder(DoubleCylinder),
+    /// Appendix F.
+    CappedCylinder(CappedCylinder),
+}
+
+impl ObstacleSet {
+    /// The name used in files: `sphere`, `cylinder`, `double_cylinder`, `capped_cylinder`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ObstacleSet::Sphere(_) => "sphere",
+            ObstacleSet::Cylinder(_) => "cylinder",
+            ObstacleSet::DoubleCylinder(_) => "double_cylinder",
+            ObstacleSet::CappedCylinder(_) => "capped_cylinder",
+        }
+    }
+
+    /// The shortest path from `p` to `s` (bounding-fixed via points in the parent frame) over
+    /// this obstacle set; via points come back in the parent frame. Non-finite points are an
+    /// error naming `p` or `s`.
+    pub fn wrap(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> Result<WrapResult> {
+        check_finite("p", p)?;
+        check_finite("s", s)?;
+        Ok(self.wrap_finite(p, s))
+    }
+
+    /// [`ObstacleSet::wrap`] for points already known to be finite.
+    pub fn wrap_finite(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> WrapResult {
+        match self {
+            ObstacleSet::Sphere(o) => {
+                let f = &o.frame;
+                sphere::wrap_sphere(o.radius, f.to_local(p), f.to_local(s)).map_points(|x| f.to_parent(x))
+            }
+            ObstacleSet::Cylinder(o) => {
+                let f = &o.frame;
+                cylinder::wrap_cylinder(o.radius, f.to_local(p), f.to_local(s)).map_points(|x| f.to_parent(x))
+            }
+            ObstacleSet::DoubleCylinder(o) => double_cylinder::wrap_double_cylinder(&o.u, &o.v, p, s),
+            ObstacleSet::CappedCylinder(o) => {
+                let f = &o.frame;
+                capped_cylinder::wrap_capped_cylinder(o.radius, f.to_local(p), f.to_local(s))
+                    .map_points(|x| f.to_parent(x))
+            }
+        }
+    }
+}

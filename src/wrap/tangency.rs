@@ -1,0 +1,132 @@
+//! Circle tangency with a signed radius (B.6, B.7), the wrapping condition (A.2) and the
+//! planar arc length (B.8): the one 2-D solver that every obstacle set reduces to.
+//!
+//! Signed radius (DESIGN.md): R > 0 means that, seen from the obstacle's +z, the path turns
+//! counter-clockwise, its polar angle growing from Q to T; R < 0 clockwise. The square-root
+//! terms printed in (B.4)-(B.7) carry the mirrored sign; the forms below are the ones that
+//! agree with (A.2): Q at θ_P + sgn(R)·acos(|R|/ρ_P) and T at θ_S − sgn(R)·acos(|R|/ρ_S).
+
+use nalgebra::Vector2;
+
+/// Relative tolerance under which a point counts as on the surface rather than inside it:
+/// a bounding point at distance ρ from the centre is inside when ρ < |R|·(1 − ON_SURFACE).
+pub const ON_SURFACE: f64 = 1e-10;
+
+/// True when a point at distance `rho` from the centre lies inside a circle (or sphere) of
+/// radius `|r|`, beyond the on-surface tolerance.
+#[inline]
+pub fn is_inside(rho: f64, r: f64) -> bool {
+    rho < r.abs() * (1.0 - ON_SURFACE)
+}
+
+/// (B.6) The obstacle via point Q where a path that leaves `p` touches the circle of signed
+/// radius `r` centred at the origin. `None` when `p` is inside the circle (no tangent exists).
+/// A point on the circle is its own tangent point.
+#[inline]
+pub fn tangent_from_start(p: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
+    let rho2 = p.norm_squared();
+    if is_inside(rho2.sqrt(), r) {
+        return None;
+    }
+    let root = (rho2 - r * r).max(0.0).sqrt();
+    // (B.6), with the sign of the root term read as DESIGN.md says.
+    Some(Vector2::new(p.x * r * r - r * p.y * root, p.y * r * r + r * p.x * root) / rho2)
+}
+
+/// (B.7) The obstacle via point T where a path that arrives at `s` leaves the circle of signed
+/// radius `r`. `None` when `s` is inside the circle.
+#[inline]
+pub fn tangent_to_end(s: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
+    let rho2 = s.norm_squared();
+    if is_inside(rho2.sqrt(), r) {
+        return None;
+    }
+    let root = (rho2 - r * r).max(0.0).sqrt();
+    // (B.7), sign of the root term read as DESIGN.md says.
+    Some(Vector2::new(s.x * r * r + r * s.y * root, s.y * r * r - r * s.x * root) / rho2)
+}
+
+/// The angle swept from `q` to `t` about the origin in the direction that the sign of `r`
+/// prescribes, in [0, 2π). Computed as atan2(cross, dot), which keeps full precision for
+/// small and near-180° arcs (the law of cosines of (B.8) does not).
+#[inline]
+pub fn swept_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> f64 {
+    let cross = r.signum() * (q.x * t.y - q.y * t.x);
+    let dot = q.dot(&t);
+    if cross == 0.0 {
+        // Collinear with the centre: no turn, or exactly half a turn.
+        return if dot >= 0.0 { 0.0 } else { std::f64::consts::PI };
+    }
+    let a = cross.atan2(dot);
+    if a < 0.0 {
+        a + std::f64::consts::TAU
+    } else {
+        a
+    }
+}
+
+/// (A.2) The wrapping condition: the obstacle via points are active unless R·Det < 0, with
+/// Det = Q_x T_y − Q_y T_x; equivalently the swept angle in the prescribed direction lies in
+/// [0, π]. Returns that angle, the wrap angle, when the points are active.
+#[inline]
+pub fn wrap_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> Option<f64> {
+    let a = swept_angle(q, t, r);
+    (a <= std::f64::consts::PI).then_some(a)
+}
+
+/// (B.8) The planar arc length from Q to T, |R|·(wrap angle); replaces the law-of-cosines
+/// form of (B.8), (C.11) and (D.3), which loses all precision for small arcs.
+#[inline]
+pub fn arc_length(wrap_angle: f64, r: f64) -> f64 {
+    r.abs() * wrap_angle
+}
+
+/// Shortest distance from the origin to the segment from `a` to `b` (any dimension).
+#[inline]
+pub fn segment_distance_to_origin<const D: usize>(a: &nalgebra::SVector<f64, D>, b: &nalgebra::SVector<f64, D>) -> f64 {
+    let d = b - a;
+    let dd = d.norm_squared();
+    let t = if dd > 0.0 { (-a.dot(&d) / dd).clamp(0.0, 1.0) } else { 0.0 };
+    (a + d * t).norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn tangent_points_follow_the_signed_radius_rule() {
+        let p = Vector2::new(2.0, 0.0);
+        let alpha = (0.5f64).acos(); // acos(|R| / ρ) with R = 1, ρ = 2
+        let q = tangent_from_start(p, 1.0).unwrap();
+        assert!((q.y.atan2(q.x) - alpha).abs() < 1e-15);
+        let q = tangent_from_start(p, -1.0).unwrap();
+        assert!((q.y.atan2(q.x) + alpha).abs() < 1e-15);
+        let t = tangent_to_end(p, 1.0).unwrap();
+        assert!((t.y.atan2(t.x) + alpha).abs() < 1e-15);
+        // Tangency: the radius to Q is perpendicular to PQ.
+        assert!(q.dot(&(q - p)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn inside_points_have_no_tangent_and_surface_points_are_their_own() {
+        assert!(tangent_from_start(Vector2::new(0.5, 0.0), 1.0).is_none());
+        assert!(tangent_to_end(Vector2::new(0.0, -0.9), -1.0).is_none());
+        let on = Vector2::new(0.0, 1.0);
+        assert!((tangent_from_start(on, 1.0).unwrap() - on).norm() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_angle_is_the_a2_condition() {
+        let q = Vector2::new(1.0, 0.0);
+        let t = Vector2::new(0.0, 1.0);
+        assert!((wrap_angle(q, t, 1.0).unwrap() - FRAC_PI_2).abs() < 1e-15);
+        assert!(wrap_angle(q, t, -1.0).is_none()); // 270° clockwise
+        assert_eq!(wrap_angle(q, -q, 1.0), Some(PI)); // exactly 180°: Det = 0, active
+        assert_eq!(wrap_angle(q, q, -1.0), Some(0.0));
+        // Small arcs keep their precision.
+        let tiny = Vector2::new(1e-9f64.cos(), 1e-9f64.sin());
+        assert!((wrap_angle(q, tiny, 1.0).unwrap() - 1e-9).abs() < 1e-24);
+    }
+}

@@ -1,0 +1,67 @@
+//! `musclewrap eval` end to end: JSON Lines in, JSON Lines out, in order, errors on their line.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn eval(input: &str) -> (bool, Vec<serde_json::Value>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_musclewrap"))
+        .args(["eval", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    (out.status.success(), text.lines().map(|l| serde_json::from_str(l).unwrap()).collect())
+}
+
+#[test]
+fn shipped_cases_evaluate_in_order_with_every_field() {
+    let input = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cases.jsonl")).unwrap();
+    let (ok, lines) = eval(&input);
+    assert!(ok);
+    let ids: Vec<_> = lines.iter().map(|l| l["id"].as_str().unwrap().to_string()).collect();
+    assert_eq!(ids, ["sphere-wraps", "cylinder-ccw", "cylinder-cw-over-the-top", "double", "capped"]);
+    for l in &lines {
+        let points = l["points"].as_array().unwrap();
+        let segments = l["segments"].as_array().unwrap();
+        assert_eq!(points.len(), segments.len() + 1, "{l}");
+        let sum: f64 = segments.iter().map(|s| s.as_f64().unwrap()).sum();
+        assert!((sum - l["length"].as_f64().unwrap()).abs() < 1e-15, "{l}");
+        assert_eq!(l["status"], "wrapped", "{l}");
+        assert_eq!(l["pierces"], false, "{l}");
+    }
+    assert_eq!(lines[3]["active"], serde_json::json!([true, true]));
+    assert_eq!(lines[3]["converged"], true);
+    assert!(lines[3]["iterations"].as_u64().is_some());
+    assert_eq!(lines[4]["fallback"], false);
+    assert!(lines[0].get("iterations").is_none(), "closed-form sets carry no iteration count");
+}
+
+#[test]
+fn a_bad_line_gets_an_error_line_and_the_run_goes_on() {
+    let input = concat!(
+        "{\"id\": 7, \"obstacle\": {\"type\": \"sphere\", \"radius\": 0}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
+        "this is not json\n",
+        "\n",
+        "{\"id\": \"x\", \"obstacle\": {\"type\": \"torus\", \"radius\": 1}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
+        "{\"id\": \"y\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1, \"frame\": {\"z\": [0, 0, 2]}}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
+        "{\"id\": \"z\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1}, \"p\": [2, 0], \"s\": [-2, 0, 0]}\n",
+        "{\"id\": \"ok\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1}, \"p\": [0.5, 0, 0], \"s\": [-2, 0, 0]}\n",
+    );
+    let (ok, lines) = eval(input);
+    assert!(!ok, "exit code must be non-zero when a line failed");
+    assert_eq!(lines.len(), 6);
+    let err = |i: usize| lines[i]["error"].as_str().unwrap().to_string();
+    assert_eq!(lines[0]["id"], 7);
+    assert!(err(0).contains("obstacle.radius = 0"), "{}", err(0));
+    assert!(lines[1]["id"].is_null());
+    assert!(err(2).contains("obstacle.type = torus"), "{}", err(2));
+    assert!(err(3).contains("obstacle.frame.z"), "{}", err(3));
+    assert!(err(4).contains("p = [2,0]"), "{}", err(4));
+    assert_eq!(lines[5]["status"], "inside");
+    assert_eq!(lines[5]["length"], 2.5);
+}

@@ -21,6 +21,26 @@ pub enum Error {
         /// What the parser said.
         message: String,
     },
+    /// A model file (or embedded model) that does not describe a valid model.
+    #[error("{file}: {table}: {field}: {message}")]
+    Model {
+        /// The file, or `<embedded k2_shoulder>` for a model built into the binary.
+        file: String,
+        /// The table, e.g. `muscle "deltoid"` or `body "scapula"`.
+        table: String,
+        /// The field within the table, e.g. `joint.axis`.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// A pose batch that cannot be produced (unknown coordinate, bad grid, bad pose file).
+    #[error("{source_name}: {message}")]
+    Poses {
+        /// Where the poses came from: `--grid`, a file name, ...
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A file that could not be read or written.
     #[error("{path}: {source}")]
     Io {

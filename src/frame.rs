@@ -102,3 +102,11 @@ fn check_unit(field: &str, v: &Vector3<f64>) -> Result<()> {
     }
     Ok(())
 }
+
+impl Frame {
+    /// The frame `inner`, given in this frame, expressed in this frame's parent.
+    #[inline]
+    pub fn compose(&self, inner: &Frame) -> Frame {
+        Frame { origin: self.to_parent(&inner.origin), axes: self.axes * inner.axes }
+    }
+}

@@ -20,8 +20,12 @@
 pub mod error;
 pub mod frame;
 pub mod io;
+pub mod kinematics;
+pub mod model;
+pub mod poses;
 pub mod wrap;
 
 pub use error::{Error, Result};
 pub use frame::Frame;
+pub use model::Model;
 pub use wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Solve, Sphere, Status, WrapResult};

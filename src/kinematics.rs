@@ -1,0 +1,161 @@
+//! Poses to body frames: one rigid transform per body per pose, and from them every line's
+//! points and obstacles in the root frame and its bounding points in its obstacles' frames.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use crate::frame::Frame;
+use crate::model::{Joint, Line, LineElement, Model, ObstacleShape};
+use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Sphere};
+
+/// The rotation R(q) of a joint at pose `q` (radians, all of the model's coordinates).
+pub fn joint_rotation(joint: &Joint, q: &[f64]) -> Matrix3<f64> {
+    match joint {
+        Joint::Root | Joint::Fixed { .. } => Matrix3::identity(),
+        Joint::Hinge { axis, coordinate, .. } => Rotation3::from_axis_angle(axis, q[*coordinate]).into_inner(),
+        Joint::Ball { axes, sequence, extrinsic, coordinates, .. } => {
+            let r = |k: usize| Rotation3::from_axis_angle(&sequence[k].unit(), q[coordinates[k]]).into_inner();
+            let euler = if *extrinsic { r(2) * r(1) * r(0) } else { r(0) * r(1) * r(2) };
+            axes * euler * axes.transpose()
+        }
+    }
+}
+
+/// Every body's frame in the root frame at pose `q`: a point fixed in body b at `x` is at
+/// `frames[b].to_parent(x)` in the root frame.
+pub fn body_frames(model: &Model, q: &[f64]) -> Vec<Frame> {
+    let mut frames: Vec<Frame> = Vec::with_capacity(model.bodies.len());
+    for body in &model.bodies {
+        let frame = match (body.parent, &body.joint) {
+            (None, _) | (_, Joint::Root) => Frame::IDENTITY,
+            (Some(parent), joint) => {
+                let (centre, child_centre) = match joint {
+                    Joint::Fixed { centre, child_centre }
+                    | Joint::Hinge { centre, child_centre, .. }
+                    | Joint::Ball { centre, child_centre, .. } => (*centre, *child_centre),
+                    Joint::Root => unreachable!(),
+                };
+                let r = joint_rotation(joint, q);
+                // x_parent = c_parent + R (x_child − c_child)
+                let relative = Frame { origin: centre - r * child_centre, axes: r };
+                frames[parent].compose(&relative)
+            }
+        };
+        frames.push(frame);
+    }
+    frames
+}
+
+/// An obstacle placed in the root frame at one pose.
+#[derive(Clone, Debug)]
+pub enum PlacedObstacle {
+    /// One of Garner & Pandy's obstacle sets, ready to wrap.
+    Set(ObstacleSet),
+    /// An ellipsoid, which has no wrapping yet: the line is evaluated straight and flagged.
+    Ellipsoid {
+        /// Semi-axes.
+        radii: Vector3<f64>,
+        /// Frame in the root frame.
+        frame: Frame,
+    },
+}
+
+/// The obstacle `index` of `model` in the root frame, given the body frames at a pose.
+/// Radii and frames were validated when the model was loaded.
+pub fn place_obstacle(model: &Model, index: usize, frames: &[Frame]) -> PlacedObstacle {
+    let o = &model.obstacles[index];
+    let f = &frames[o.body];
+    let ok = "validated when the model was loaded";
+    match &o.shape {
+        ObstacleShape::Sphere { radius, frame } => {
+            PlacedObstacle::Set(ObstacleSet::Sphere(Sphere::new(&o.name, *radius, f.compose(frame)).expect(ok)))
+        }
+        ObstacleShape::Cylinder { radius, frame } => {
+            PlacedObstacle::Set(ObstacleSet::Cylinder(Cylinder::new(&o.name, *radius, f.compose(frame)).expect(ok)))
+        }
+        ObstacleShape::CappedCylinder { radius, frame } => PlacedObstacle::Set(ObstacleSet::CappedCylinder(
+            CappedCylinder::new(&o.name, *radius, f.compose(frame)).expect(ok),
+        )),
+        ObstacleShape::DoubleCylinder { u_body, u_radius, u_frame, v_body, v_radius, v_frame } => {
+            PlacedObstacle::Set(ObstacleSet::DoubleCylinder(DoubleCylinder {
+                u: Cylinder::new(&o.name, *u_radius, frames[*u_body].compose(u_frame)).expect(ok),
+                v: Cylinder::new(&o.name, *v_radius, frames[*v_body].compose(v_frame)).expect(ok),
+            }))
+        }
+        ObstacleShape::Ellipsoid { radii, frame } => {
+            PlacedObstacle::Ellipsoid { radii: *radii, frame: f.compose(frame) }
+        }
+    }
+}
+
+/// A piece of a line at one pose, in the root frame.
+// A short-lived value built per pose and line: boxing the obstacle would cost an allocation each.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug)]
+pub enum Piece {
+    /// A straight segment between two consecutive points.
+    Straight(Vector3<f64>, Vector3<f64>),
+    /// An obstacle set between its bounding points P and S.
+    Wrap {
+        /// Index into [`Model::obstacles`].
+        obstacle: usize,
+        /// The obstacle in the root frame.
+        placed: PlacedObstacle,
+        /// Bounding-fixed via point before it.
+        p: Vector3<f64>,
+        /// Bounding-fixed via point after it.
+        s: Vector3<f64>,
+    },
+}
+
+/// The line's pieces at pose `q` with body frames `frames`: its active points in the root frame,
+/// joined by straight segments, with each obstacle between the points around it.
+pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> Vec<Piece> {
+    let mut pieces = Vec::new();
+    let mut last: Option<Vector3<f64>> = None;
+    let mut pending: Option<usize> = None;
+    for e in &line.elements {
+        match e {
+            LineElement::Obstacle(o) => pending = Some(*o),
+            LineElement::Point(p) if p.active(q) => {
+                let x = frames[p.body].to_parent(&p.point);
+                if let Some(prev) = last {
+                    pieces.push(match pending.take() {
+                        Some(obstacle) => {
+                            Piece::Wrap { obstacle, placed: place_obstacle(model, obstacle, frames), p: prev, s: x }
+                        }
+                        None => Piece::Straight(prev, x),
+                    });
+                }
+                last = Some(x);
+            }
+            LineElement::Point(_) => {}
+        }
+    }
+    pieces
+}
+
+/// The bounding points of every obstacle of `line` at pose `q`, each in its obstacle's frame
+/// (for a double cylinder, P in U's frame and S in V's, as Appendix E states them).
+pub fn bounding_points_in_obstacle_frames(
+    model: &Model,
+    line: &Line,
+    q: &[f64],
+) -> Vec<(usize, Vector3<f64>, Vector3<f64>)> {
+    let frames = body_frames(model, q);
+    line_pieces(model, line, q, &frames)
+        .into_iter()
+        .filter_map(|piece| match piece {
+            Piece::Straight(..) => None,
+            Piece::Wrap { obstacle, placed, p, s } => {
+                let (fp, fs) = match &placed {
+                    PlacedObstacle::Set(ObstacleSet::Sphere(o)) => (*o.frame(), *o.frame()),
+                    PlacedObstacle::Set(ObstacleSet::Cylinder(o)) => (*o.frame(), *o.frame()),
+                    PlacedObstacle::Set(ObstacleSet::CappedCylinder(o)) => (*o.frame(), *o.frame()),
+                    PlacedObstacle::Set(ObstacleSet::DoubleCylinder(o)) => (*o.u.frame(), *o.v.frame()),
+                    PlacedObstacle::Ellipsoid { frame, .. } => (*frame, *frame),
+                };
+                Some((obstacle, fp.to_local(&p), fs.to_local(&s)))
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,268 @@
+//! Pose batches: a grid sweep over named coordinates, or an explicit list from CSV or .npy.
+//! Batches are produced in chunks, so a sweep far larger than memory streams through.
+//!
+//! A pose is one value per model coordinate, radians, in [`Model::coordinates`] order. Files
+//! and grids are in degrees.
+
+use std::io::Read;
+
+use crate::error::{Error, Result};
+use crate::model::{GridAxis, Model};
+
+/// Where poses come from.
+pub enum PoseSource {
+    /// The Cartesian product of grid axes, the last axis varying fastest; coordinates not on
+    /// the grid stay at their defaults.
+    Grid(Grid),
+    /// Rows of a CSV file or an .npy array, read as they are needed.
+    Rows(Box<dyn RowReader>),
+}
+
+/// A grid sweep.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    axes: Vec<GridAxis>,
+    base: Vec<f64>,
+    next: usize,
+    total: usize,
+}
+
+impl Grid {
+    /// A grid over `axes`, every other coordinate at its default.
+    pub fn new(model: &Model, axes: Vec<GridAxis>) -> Grid {
+        let total = axes.iter().map(|a| a.values.len()).product();
+        Grid { axes, base: model.default_pose(), next: 0, total }
+    }
+
+    /// The axes of the grid.
+    pub fn axes(&self) -> &[GridAxis] {
+        &self.axes
+    }
+
+    /// Pose number `index` of the grid.
+    pub fn pose(&self, mut index: usize, out: &mut [f64]) {
+        out.copy_from_slice(&self.base);
+        for axis in self.axes.iter().rev() {
+            let n = axis.values.len();
+            out[axis.coordinate] = axis.values[index % n];
+            index /= n;
+        }
+    }
+}
+
+/// A source of pose rows (CSV, .npy).
+pub trait RowReader {
+    /// Appends up to `max` poses to `out`; returns how many (0 at the end).
+    fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize>;
+}
+
+impl PoseSource {
+    /// Number of poses, when known in advance.
+    pub fn len_hint(&self) -> Option<usize> {
+        match self {
+            PoseSource::Grid(g) => Some(g.total),
+            PoseSource::Rows(_) => None,
+        }
+    }
+
+    /// Appends up to `max` poses (each `model.coordinates.len()` values) to `out`, returning how
+    /// many; 0 when the batch is exhausted.
+    pub fn next_chunk(&mut self, n_coordinates: usize, max: usize, out: &mut Vec<f64>) -> Result<usize> {
+        match self {
+            PoseSource::Grid(g) => {
+                let n = max.min(g.total - g.next);
+                let start = out.len();
+                out.resize(start + n * n_coordinates, 0.0);
+                for k in 0..n {
+                    let row = &mut out[start + k * n_coordinates..start + (k + 1) * n_coordinates];
+                    g.pose(g.next + k, row);
+                }
+                g.next += n;
+                Ok(n)
+            }
+            PoseSource::Rows(r) => r.read(max, out),
+        }
+    }
+}
+
+fn poses_err(source: &str, message: impl Into<String>) -> Error {
+    Error::Poses { source_name: source.to_string(), message: message.into() }
+}
+
+/// Parses `NAME=START:STOP:STEP` (degrees), as `--grid` takes it.
+pub fn parse_grid_arg(model: &Model, arg: &str) -> Result<GridAxis> {
+    let bad = |m: String| poses_err("--grid", format!("{arg}: {m}"));
+    let (name, range) = arg.split_once('=').ok_or_else(|| bad("expected NAME=START:STOP:STEP".into()))?;
+    let parts: Vec<&str> = range.split(':').collect();
+    if parts.len() != 3 {
+        return Err(bad("expected NAME=START:STOP:STEP".into()));
+    }
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("\"{s}\" is not a number")));
+    let raw = crate::model::file::RawGridAxis {
+        coordinate: name.trim().to_string(),
+        start: num(parts[0])?,
+        stop: num(parts[1])?,
+        step: Some(num(parts[2])?),
+        count: None,
+    };
+    crate::model::file::grid_axis(model, &raw).map_err(bad)
+}
+
+/// The grid axes whose values leave their coordinate's range, with a message each.
+pub fn out_of_range(model: &Model, axes: &[GridAxis]) -> Vec<String> {
+    axes.iter()
+        .filter_map(|a| {
+            let c = &model.coordinates[a.coordinate];
+            let (lo, hi) = a.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+            (lo < c.min - 1e-12 || hi > c.max + 1e-12).then(|| {
+                format!(
+                    "{} goes from {:.3} to {:.3} degrees, outside its range [{}, {}]",
+                    c.name,
+                    lo.to_degrees(),
+                    hi.to_degrees(),
+                    c.min.to_degrees(),
+                    c.max.to_degrees()
+                )
+            })
+        })
+        .collect()
+}
+
+/// A CSV pose file: a header of coordinate names (any subset, any order; the others stay at
+/// their defaults), then one pose a row, degrees.
+pub struct CsvRows {
+    name: String,
+    reader: csv::Reader<Box<dyn Read>>,
+    columns: Vec<usize>,
+    base: Vec<f64>,
+    row: usize,
+}
+
+impl CsvRows {
+    /// Opens `path` and checks its header against the model's coordinates.
+    pub fn open(model: &Model, path: &std::path::Path) -> Result<CsvRows> {
+        let name = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|source| Error::Io { path: name.clone(), source })?;
+        CsvRows::from_reader(model, &name, Box::new(std::io::BufReader::new(file)))
+    }
+
+    /// Reads CSV poses from any reader; `name` labels errors.
+    pub fn from_reader(model: &Model, name: &str, input: Box<dyn Read>) -> Result<CsvRows> {
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(input);
+        let header = reader.headers().map_err(|e| poses_err(name, format!("header: {e}")))?.clone();
+        let mut columns = Vec::new();
+        for h in header.iter() {
+            let c = model.coordinate(h).ok_or_else(|| {
+                poses_err(name, format!("column \"{h}\" is not a coordinate of the model (it has: {})", names(model)))
+            })?;
+            if columns.contains(&c) {
+                return Err(poses_err(name, format!("column \"{h}\" appears twice")));
+            }
+            columns.push(c);
+        }
+        if columns.is_empty() {
+            return Err(poses_err(name, "no columns: the header names the coordinates"));
+        }
+        Ok(CsvRows { name: name.to_string(), reader, columns, base: model.default_pose(), row: 1 })
+    }
+}
+
+fn names(model: &Model) -> String {
+    model.coordinates.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+}
+
+impl RowReader for CsvRows {
+    fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize> {
+        let mut record = csv::StringRecord::new();
+        let mut n = 0;
+        while n < max {
+            let more = self.reader.read_record(&mut record).map_err(|e| poses_err(&self.name, e.to_string()))?;
+            if !more {
+                break;
+            }
+            self.row += 1;
+            if record.len() != self.columns.len() {
+                return Err(poses_err(
+                    &self.name,
+                    format!("row {}: {} values for {} columns", self.row, record.len(), self.columns.len()),
+                ));
+            }
+            let start = out.len();
+            out.extend_from_slice(&self.base);
+            for (value, &c) in record.iter().zip(&self.columns) {
+                let v: f64 = value
+                    .parse()
+                    .map_err(|_| poses_err(&self.name, format!("row {}: \"{value}\" is not a number", self.row)))?;
+                if !v.is_finite() {
+                    return Err(poses_err(&self.name, format!("row {}: {v} is not finite", self.row)));
+                }
+                out[start + c] = v.to_radians();
+            }
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// An .npy pose file: a 2-D array, float64 or float32, one pose a row, one column per model
+/// coordinate in the model's order, degrees.
+pub struct NpyRows {
+    name: String,
+    values: Box<dyn Iterator<Item = std::io::Result<f64>>>,
+    columns: usize,
+    rows_left: usize,
+    row: usize,
+}
+
+impl NpyRows {
+    /// Opens `path` and checks its shape and dtype.
+    pub fn open(model: &Model, path: &std::path::Path) -> Result<NpyRows> {
+        let name = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|source| Error::Io { path: name.clone(), source })?;
+        let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
+            .map_err(|e| poses_err(&name, format!("not a readable .npy file: {e}")))?;
+        let shape = npy.shape().to_vec();
+        let n = model.coordinates.len();
+        if shape.len() != 2 || shape[1] as usize != n {
+            return Err(poses_err(
+                &name,
+                format!("shape {shape:?}: expected (poses, {n}), one column per coordinate ({})", names(model)),
+            ));
+        }
+        if npy.order() != npyz::Order::C {
+            return Err(poses_err(&name, "Fortran-ordered arrays are not read: save with np.ascontiguousarray"));
+        }
+        let rows_left = shape[0] as usize;
+        let dtype = npy.dtype();
+        let values: Box<dyn Iterator<Item = std::io::Result<f64>>> = match dtype.descr().trim_matches('\'') {
+            "<f8" => Box::new(npy.data::<f64>().map_err(|e| poses_err(&name, e.to_string()))?),
+            "<f4" => {
+                Box::new(npy.data::<f32>().map_err(|e| poses_err(&name, e.to_string()))?.map(|v| v.map(f64::from)))
+            }
+            other => return Err(poses_err(&name, format!("dtype {other}: expected float64 (<f8) or float32 (<f4)"))),
+        };
+        Ok(NpyRows { name, values, columns: n, rows_left, row: 0 })
+    }
+}
+
+impl RowReader for NpyRows {
+    fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize> {
+        let n = max.min(self.rows_left);
+        for _ in 0..n {
+            for c in 0..self.columns {
+                let v = self
+                    .values
+                    .next()
+                    .ok_or_else(|| poses_err(&self.name, "file ends before its shape says"))?
+                    .map_err(|e| poses_err(&self.name, e.to_string()))?;
+                if !v.is_finite() {
+                    return Err(poses_err(&self.name, format!("row {}, column {c}: {v} is not finite", self.row)));
+                }
+                out.push(v.to_radians());
+            }
+            self.row += 1;
+        }
+        self.rows_left -= n;
+        Ok(n)
+    }
+}

@@ -41,6 +41,9 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// The GPU could not do what was asked (no device, a kernel that does not compile, ...).
+    #[error("GPU: {0}")]
+    Gpu(String),
     /// A file that could not be read or written.
     #[error("{path}: {source}")]
     Io {

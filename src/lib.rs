@@ -18,7 +18,9 @@
 //! ```
 
 pub mod error;
+pub mod eval;
 pub mod frame;
+pub mod gpu;
 pub mod io;
 pub mod kinematics;
 pub mod model;

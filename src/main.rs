@@ -57,12 +57,14 @@ fn eval(file: &str) -> musclewrap::Result<ExitCode> {
     };
     let mut out = BufWriter::new(std::io::stdout().lock());
     let mut failed = 0usize;
-    for (n, line) in input.lines().enumerate() {
-        let line = line.map_err(io_err(file))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let value = musclewrap::io::jsonl::eval_line(&line).unwrap_or_else(|e| {
+    for (n, bytes) in input.split(b'\n').enumerate() {
+        let bytes = bytes.map_err(io_err(file))?;
+        let value = match String::from_utf8(bytes) {
+            Ok(line) if line.trim().is_empty() => continue,
+            Ok(line) => musclewrap::io::jsonl::eval_line(&line),
+            Err(_) => Err(serde_json::json!({ "id": null, "error": "line is not valid UTF-8 text" })),
+        };
+        let value = value.unwrap_or_else(|e| {
             failed += 1;
             eprintln!("musclewrap: {file} line {}: {}", n + 1, e["error"].as_str().unwrap_or(""));
             e

@@ -506,3 +506,27 @@ fn bad_input_is_rejected_with_the_field_named() {
     let f = Frame::from_x_z("f", Vector3::zeros(), Vector3::new(1.0, 1e-7, 0.0), Vector3::z()).unwrap();
     assert!((f.axes.transpose() * f.axes - nalgebra::Matrix3::identity()).norm() < 1e-15);
 }
+
+/// Cases a review found: (F.9) with two roots in one piece (a sign error in the critical points
+/// once made these straight), a root that is a longest path, and a straight (F.6) answer that
+/// cut the cylinder section. Lengths from a dense search over θ_W done independently.
+#[test]
+fn capped_cylinder_review_cases_wrap_their_shortest_path() {
+    let cases = [
+        (
+            Vector3::new(0.35802170964998137, 2.75054489400749, -1.1145794316057422),
+            Vector3::new(1.476713930417466, -3.7566907036873305, 1.239430552106299),
+            7.976296,
+        ),
+        (
+            Vector3::new(0.9297425689868719, -2.824780827272857, -3.9099888119499946),
+            Vector3::new(-2.8610262555166583, 2.0936292404073233, 3.462562574073464),
+            10.48259,
+        ),
+    ];
+    for (p, s, length) in cases {
+        let w = capped_cylinder::wrap_capped_cylinder(1.0, p, s);
+        assert_eq!(w.status, Status::Wrapped, "p {p:?} s {s:?}: {w:?}");
+        assert!((w.length - length).abs() < 1e-5, "p {p:?} s {s:?}: {} vs {length}", w.length);
+    }
+}

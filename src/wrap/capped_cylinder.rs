@@ -18,15 +18,18 @@
 //! 3. (F.9) is solved for every root in the bracket [θ_P, θ_S] (θ_S unwrapped in the direction
 //!    of travel): its derivative vanishes at no more than two points there, which split the
 //!    bracket into monotone pieces; each piece with a sign change is solved by safeguarded Newton
-//!    (bisection whenever Newton leaves the piece). With several roots the one nearest the guess
-//!    of (F.11) is taken.
+//!    (bisection whenever Newton leaves the piece). The path length's derivative in θ_W has the
+//!    sign of (F.9), so only rising roots are minima; falling roots (longest paths) are dropped.
+//!    With two minima the shorter valid path is taken (the (F.11) guess breaks a tie): the
+//!    paper's "nearest the guess" can pick the longer one.
 //! 4. Validation. A wrapped answer of the tree must be a valid path: no straight piece cuts the
 //!    solid, the cylinder arc stays at z ≤ 0 and the sphere arc at z ≥ 0. Where it is not, or
 //!    where (F.9) has no root in its bracket, the result is the shortest valid path among
 //!    straight, pure cylinder, pure sphere and cylinder-then-sphere, with `fallback: true`;
 //!    if none is valid the tree's answer is kept, still flagged. A straight answer of the tree
 //!    (F.4, F.6, or an inactive (F.1)/(F.2)) stands as (A.2) makes it, with `pierces` when it
-//!    cuts the solid.
+//!    cuts the solid, except when P and S lie on either side of the seam and the line cuts the
+//!    solid: then the fall-back looks for a valid wrapping path.
 //!
 //! P or S inside the solid (the union of the semi-infinite cylinder and the ball) gives
 //! `Inside` with the straight length.
@@ -88,13 +91,18 @@ fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     let mut iterations = 0;
     let answer = tree(r, &p, &s, &mut iterations);
     let solve = Some(Solve { iterations, converged: true });
+    let mixed = p.z < 0.0 && s.z > 0.0;
     let tree_result = match &answer {
-        Answer::Straight(w) => {
+        // A straight answer stands as (A.2) makes it, except where P and S lie on either side of
+        // the seam and the line cuts the solid: the tree's infinite-cylinder and sphere tests
+        // then say nothing about the capped solid, and a valid wrapping path is looked for.
+        Answer::Straight(w) if !(mixed && segment_cuts_solid(&p, &s, r)) => {
             let mut w = *w;
             w.pierces = segment_cuts_solid(&p, &s, r);
             w.solve = solve;
             return w;
         }
+        Answer::Straight(w) => Some(*w),
         Answer::Cylinder(w) | Answer::Sphere(w) | Answer::Both(w) if valid(&answer, r) => {
             let mut w = *w;
             w.solve = solve;
@@ -104,7 +112,7 @@ fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
         Answer::SphereOnly | Answer::Undefined => None,
     };
     // Fall-back: the shortest valid path among the candidates.
-    let both = if p.z < 0.0 && s.z > 0.0 { both_sections(r, &p, &s, &mut iterations) } else { Answer::Undefined };
+    let both = if mixed { both_sections(r, &p, &s, &mut iterations) } else { Answer::Undefined };
     let candidates = [
         Answer::Straight(WrapResult::straight(p, s, Status::Straight, false)),
         Answer::Cylinder(wrap_cylinder(r, p, s)),
@@ -122,14 +130,14 @@ fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     let mut w = match (best, tree_result) {
         (Some(w), _) => w,
         (None, Some(w)) => w,
-        (None, None) => {
-            let mut w = WrapResult::straight(p, s, Status::Straight, false);
-            w.pierces = segment_cuts_solid(&p, &s, r);
-            w
-        }
+        (None, None) => WrapResult::straight(p, s, Status::Straight, false),
     };
+    if w.status == Status::Straight {
+        w.pierces = segment_cuts_solid(&p, &s, r);
+    }
     w.fallback = true;
-    w.solve = Some(Solve { iterations, converged: true });
+    // (F.9) without a root in its bracket is a solve that did not converge.
+    w.solve = Some(Solve { iterations, converged: !matches!(answer, Answer::Undefined) });
     w
 }
 
@@ -183,18 +191,47 @@ fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u3
     // (F.9) with R > 0 and its derivative in θ_W.
     let f = |w: f64| -p.z * rho_s * (w - theta_s).sin() + s.z * r * (w - theta_q) + s.z * pq_xy;
     let df = |w: f64| -p.z * rho_s * (w - theta_s).cos() + s.z * r;
-    // (F.11)
+    // (F.11): the guess, and the bracket [θ_P, θ_S] it lies in.
     let guess = theta_p - (theta_s - theta_p) * p.z / (s.z - p.z);
-    let Some(theta_w) = roots_in_bracket(&f, &df, theta_p, theta_s, theta_s, p.z, rho_s, s.z * r, iterations)
+    // The length's derivative in θ_W has the sign of (F.9), so its minima are the roots where
+    // (F.9) rises; a falling root is a longest path and is never taken.
+    let minima: Vec<f64> = roots_in_bracket(&f, &df, theta_p, theta_s, theta_s, p.z, rho_s, s.z * r, iterations)
         .into_iter()
         .flatten()
-        .min_by(|a, b| (a - guess).abs().total_cmp(&(b - guess).abs()))
-    else {
+        .filter(|&w| df(w) >= 0.0)
+        .collect();
+    if minima.is_empty() {
         return Answer::Undefined;
-    };
-    if theta_w <= theta_q {
-        return Answer::SphereOnly; // (F.12a)
     }
+    // (F.12a): a minimum before Q means the path touches only the sphere.
+    let paths: Vec<WrapResult> =
+        minima.iter().filter(|&&w| w > theta_q).filter_map(|&w| seam_path(r, p, s, q2, theta_q, pq_xy, w)).collect();
+    if paths.is_empty() {
+        return if minima.iter().all(|&w| w <= theta_q) { Answer::SphereOnly } else { Answer::Undefined };
+    }
+    // With two minima, the shorter valid path; the guess of (F.11) breaks a tie.
+    let valid_paths: Vec<WrapResult> = paths.iter().copied().filter(|w| valid(&Answer::Both(*w), r)).collect();
+    let pool = if valid_paths.is_empty() { paths } else { valid_paths };
+    let best = pool
+        .into_iter()
+        .min_by(|a, b| {
+            let key = |w: &WrapResult| (w.length, (w.points()[2].y.atan2(w.points()[2].x) - guess).abs());
+            key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .expect("at least one path");
+    Answer::Both(best)
+}
+
+/// (F.13)-(F.15) and the sphere step from W, for a root θ_W of (F.9).
+fn seam_path(
+    r: f64,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+    q2: Vector2<f64>,
+    theta_q: f64,
+    pq_xy: f64,
+    theta_w: f64,
+) -> Option<WrapResult> {
     // (F.13)
     let w = Vector3::new(r * theta_w.cos(), r * theta_w.sin(), 0.0);
     let arc = r * (theta_w - theta_q);
@@ -204,14 +241,12 @@ fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u3
     // T from the sphere algorithm with W and S as bounding points.
     let sp = wrap_sphere(r, w, *s);
     if sp.status != Status::Wrapped {
-        return Answer::Undefined;
+        return None;
     }
     let t = sp.points()[2];
     let seg_pq = pq_xy.hypot(qz - p.z);
     let seg_qw = arc.hypot(qz); // (F.15) as DESIGN.md reads it: W_z − Q_z = −Q_z.
-    let seg_wt = sp.segments()[1];
-    let seg_ts = sp.segments()[2];
-    Answer::Both(WrapResult::wrapped(&[*p, q, w, t, *s], &[seg_pq, seg_qw, seg_wt, seg_ts]))
+    Some(WrapResult::wrapped(&[*p, q, w, t, *s], &[seg_pq, seg_qw, sp.segments()[1], sp.segments()[2]]))
 }
 
 /// Counter-clockwise angle from direction `a` to direction `b`, in [0, 2π).
@@ -225,7 +260,7 @@ fn angle_ccw(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
 }
 
 /// All roots of `f` in [lo, hi]. `f(θ) = −P_z ρ_S sin(θ − θ_S) + c·θ + const` has f'(θ) = 0
-/// where cos(θ − θ_S) = c / (−P_z ρ_S); those points (at most two in a bracket shorter than
+/// where cos(θ − θ_S) = −c / (−P_z ρ_S); those points (at most two in a bracket shorter than
 /// 2π) split it into monotone pieces, each solved by safeguarded Newton.
 #[allow(clippy::too_many_arguments)]
 fn roots_in_bracket(
@@ -243,7 +278,7 @@ fn roots_in_bracket(
     let mut n = 1;
     let amp = -pz * rho_s;
     if amp > 0.0 && (c / amp).abs() <= 1.0 {
-        let a = (c / amp).acos();
+        let a = (-c / amp).acos();
         for d in [-a, a - TAU] {
             let x = theta_s + d;
             if x > lo && x < hi {

@@ -108,6 +108,14 @@ impl WrapResult {
         r
     }
 
+    /// A straight result whose one segment is set to its `length` (for lengths measured
+    /// elsewhere, such as on the GPU).
+    pub fn with_single_segment(mut self) -> WrapResult {
+        debug_assert_eq!(self.n_points, 2);
+        self.segments[0] = self.length;
+        self
+    }
+
     /// The via points of the path in order, from the input P to the input S.
     pub fn points(&self) -> &[Vector3<f64>] {
         &self.points[..self.n_points as usize]

@@ -42,3 +42,30 @@ pub fn frame(rng: &mut ChaCha8Rng, h: f64) -> Frame {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
 }
+
+/// The GPU for a test: when none is found, fails under `CI=true` or `MUSCLEWRAP_REQUIRE_GPU=1`
+/// and otherwise skips loudly.
+pub fn gpu_or_skip(test: &str) -> Option<musclewrap::gpu::GpuContext> {
+    gpu_of(musclewrap::gpu::BackendChoice::from_env().unwrap(), test)
+}
+
+/// The GPU of one backend for a test, with the same rule as [`gpu_or_skip`].
+pub fn gpu_of(choice: musclewrap::gpu::BackendChoice, test: &str) -> Option<musclewrap::gpu::GpuContext> {
+    match musclewrap::gpu::GpuContext::open(choice) {
+        Ok(Some(ctx)) => {
+            eprintln!("{test}: running on {}", ctx.adapter);
+            Some(ctx)
+        }
+        other => {
+            let why = match other {
+                Err(e) => e.to_string(),
+                _ => format!("no {choice:?} adapter"),
+            };
+            if musclewrap::gpu::gpu_required() {
+                panic!("{test}: a GPU adapter is required (CI=true or MUSCLEWRAP_REQUIRE_GPU=1) but: {why}");
+            }
+            eprintln!("\n*** SKIPPED {test}: {why}. Install mesa-vulkan-drivers for the software adapter. ***\n");
+            None
+        }
+    }
+}

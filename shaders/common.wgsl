@@ -1,0 +1,52 @@
+// Shared types and constants of every musclewrap kernel. Rust twins: src/gpu/layout.rs
+// (structs, sizes and offsets asserted there and checked against this file by a test).
+
+// Status codes, as in status.npy (src/eval.rs, status_code).
+const STATUS_STRAIGHT: u32 = 0u;
+const STATUS_WRAPPED: u32 = 1u;
+const STATUS_INSIDE: u32 = 2u;
+
+// Flag bits (src/eval.rs, flags), stored in bits 8..15 of a status word.
+const FLAG_PIERCES: u32 = 1u;
+
+// Obstacle kinds a kernel wraps (src/gpu/layout.rs, KIND_*).
+const KIND_NONE: u32 = 0u;
+const KIND_SPHERE: u32 = 1u;
+const KIND_CYLINDER: u32 = 2u;
+
+const PI: f32 = 3.14159265358979;
+const TAU: f32 = 6.28318530717959;
+
+// Below this |OP × OS| / (|OP| |OS|) the sphere's plane of (C.3) is taken as undefined
+// (the f32 counterpart of sphere.rs COLLINEAR_SINE: f32 cannot resolve 1e-14).
+const COLLINEAR_SINE: f32 = 1e-6;
+
+// A rigid frame: columns x, y, z of its axes and its origin, each in a vec4 (w unused, 0).
+struct Frame {
+    x: vec4<f32>,
+    y: vec4<f32>,
+    z: vec4<f32>,
+    origin: vec4<f32>,
+}
+
+fn frame_to_parent(f: Frame, p: vec3<f32>) -> vec3<f32> {
+    return f.origin.xyz + f.x.xyz * p.x + f.y.xyz * p.y + f.z.xyz * p.z;
+}
+
+fn frame_to_local(f: Frame, p: vec3<f32>) -> vec3<f32> {
+    let d = p - f.origin.xyz;
+    return vec3<f32>(dot(f.x.xyz, d), dot(f.y.xyz, d), dot(f.z.xyz, d));
+}
+
+// The result of one obstacle set, as the Rust WrapResult reduced to what the GPU reports.
+struct Wrap {
+    length: f32,
+    status: u32,
+    pierces: bool,
+    q: vec3<f32>,
+    t: vec3<f32>,
+}
+
+fn straight(p: vec3<f32>, s: vec3<f32>, status: u32, pierces: bool) -> Wrap {
+    return Wrap(distance(p, s), status, pierces, p, s);
+}

@@ -1,0 +1,256 @@
+//! The batch kernel's host side (`shaders/batch.wgsl`): the model's lines resident on the GPU,
+//! body frames uploaded per chunk of poses, two sets of buffers in flight so that one chunk
+//! computes while the previous one is read back.
+
+use wgpu::util::DeviceExt;
+
+use super::layout::{vec4, GpuFrame, GpuLine, GpuParams, GpuPoint, KIND_CYLINDER, KIND_NONE, KIND_SPHERE, NO_OBSTACLE};
+use super::{shaders, GpuContext};
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+use crate::model::{Line, LineElement, Model, ObstacleShape};
+
+/// The GPU description of `line`, when the batch kernel can evaluate it: every point fixed
+/// (no conditional via point) and at most one obstacle, a sphere or a cylinder.
+pub fn gpu_line(model: &Model, line: &Line) -> Option<(GpuLine, Vec<GpuPoint>)> {
+    let mut points = Vec::new();
+    let mut desc = GpuLine { wrap_after: NO_OBSTACLE, kind: KIND_NONE, ..GpuLine::default() };
+    for e in &line.elements {
+        match e {
+            LineElement::Point(p) if p.condition.is_some() => return None,
+            LineElement::Point(p) => points.push(GpuPoint { p: vec4(&p.point), body: p.body as u32, _pad: [0; 3] }),
+            LineElement::Obstacle(o) => {
+                if desc.kind != KIND_NONE {
+                    return None;
+                }
+                let obstacle = &model.obstacles[*o];
+                let (kind, radius, frame) = match &obstacle.shape {
+                    ObstacleShape::Sphere { radius, frame } => (KIND_SPHERE, *radius, frame),
+                    ObstacleShape::Cylinder { radius, frame } => (KIND_CYLINDER, *radius, frame),
+                    _ => return None,
+                };
+                desc.kind = kind;
+                desc.radius = radius as f32;
+                desc.frame = GpuFrame::from(frame);
+                desc.obstacle_body = obstacle.body as u32;
+                desc.wrap_after = points.len() as u32 - 1;
+            }
+        }
+    }
+    desc.n_points = points.len() as u32;
+    Some((desc, points))
+}
+
+struct Slot {
+    params: wgpu::Buffer,
+    bodies: wgpu::Buffer,
+    length: wgpu::Buffer,
+    status: wgpu::Buffer,
+    contacts: wgpu::Buffer,
+    read_length: wgpu::Buffer,
+    read_status: wgpu::Buffer,
+    read_contacts: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+    in_flight: Option<(usize, wgpu::SubmissionIndex)>,
+}
+
+/// What one chunk brought back.
+pub struct GpuChunk {
+    /// Number of poses.
+    pub n_poses: usize,
+    /// Length per (pose, GPU line).
+    pub lengths: Vec<f32>,
+    /// Status code | flags << 8 per (pose, GPU line).
+    pub status: Vec<u32>,
+    /// Q and T per (pose, GPU line), when asked for.
+    pub contacts: Option<Vec<[f32; 4]>>,
+}
+
+/// The resident model and two buffer sets for the batch kernel.
+pub struct BatchRunner {
+    pipeline: wgpu::ComputePipeline,
+    slots: [Slot; 2],
+    n_lines: usize,
+    n_bodies: usize,
+    max_poses: usize,
+    want_contacts: bool,
+    next_slot: usize,
+}
+
+impl BatchRunner {
+    /// Uploads `lines` (each already known to have a GPU description) and sizes chunks of at
+    /// most `max_poses` poses to the device's limits.
+    pub fn new(
+        ctx: &GpuContext,
+        model: &Model,
+        lines: &[(GpuLine, Vec<GpuPoint>)],
+        max_poses: usize,
+        want_contacts: bool,
+    ) -> Result<BatchRunner> {
+        let pipeline = ctx.pipeline(&shaders::batch(), "evaluate")?;
+        let mut descs = Vec::with_capacity(lines.len());
+        let mut points = Vec::new();
+        for (d, p) in lines {
+            let mut d = *d;
+            d.first_point = points.len() as u32;
+            points.extend_from_slice(p);
+            descs.push(d);
+        }
+        // Storage bindings may not be empty.
+        if descs.is_empty() {
+            descs.push(GpuLine::default());
+        }
+        if points.is_empty() {
+            points.push(GpuPoint::default());
+        }
+        let n_lines = lines.len();
+        let n_bodies = model.bodies.len();
+        let binding = ctx.max_storage_binding();
+        let per_pose_out = (n_lines.max(1) * if want_contacts { 32 } else { 4 }) as u64;
+        let per_pose_in = (n_bodies * std::mem::size_of::<GpuFrame>()) as u64;
+        let by_binding = (binding / per_pose_out.max(per_pose_in)).max(1) as usize;
+        let by_dispatch =
+            (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_lines.max(1);
+        let max_poses = max_poses.min(by_binding).min(by_dispatch).max(1);
+        if (n_lines.max(1) as u64) * 32 > binding {
+            return Err(Error::Gpu(format!("{n_lines} lines do not fit one storage binding of {binding} bytes")));
+        }
+        let storage = |label: &str, contents: &[u8]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let lines_buf = storage("lines", bytemuck::cast_slice(&descs));
+        let points_buf = storage("points", bytemuck::cast_slice(&points));
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let evals = (max_poses * n_lines.max(1)) as u64;
+        let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+        let make_slot = |k: usize| {
+            let params = buffer("params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let bodies = buffer(
+                "bodies",
+                max_poses as u64 * per_pose_in,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            let length = buffer("lengths", evals * 4, out);
+            let status = buffer("status", evals * 4, out);
+            let contacts = buffer("contacts", if want_contacts { evals * 32 } else { 16 }, out);
+            let read_length = buffer("read lengths", evals * 4, read);
+            let read_status = buffer("read status", evals * 4, read);
+            let read_contacts = buffer("read contacts", if want_contacts { evals * 32 } else { 16 }, read);
+            let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(if k == 0 { "batch 0" } else { "batch 1" }),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: lines_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: points_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: bodies.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 4, resource: length.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 5, resource: status.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 6, resource: contacts.as_entire_binding() },
+                ],
+            });
+            Slot {
+                params,
+                bodies,
+                length,
+                status,
+                contacts,
+                read_length,
+                read_status,
+                read_contacts,
+                bind,
+                in_flight: None,
+            }
+        };
+        let slots = [make_slot(0), make_slot(1)];
+        Ok(BatchRunner { pipeline, slots, n_lines, n_bodies, max_poses, want_contacts, next_slot: 0 })
+    }
+
+    /// The most poses one chunk takes.
+    pub fn max_poses(&self) -> usize {
+        self.max_poses
+    }
+
+    /// Whether a chunk is in flight.
+    pub fn busy(&self) -> bool {
+        self.slots.iter().any(|s| s.in_flight.is_some())
+    }
+
+    /// Uploads the body frames of a chunk of poses (`n_bodies` per pose, root frame) and starts
+    /// the kernel on it. At most two chunks are in flight: [`BatchRunner::finish`] the oldest
+    /// first.
+    pub fn start(&mut self, ctx: &GpuContext, frames: &[Frame]) -> Result<()> {
+        let n_poses = frames.len() / self.n_bodies.max(1);
+        if n_poses > self.max_poses || n_poses == 0 {
+            return Err(Error::Gpu(format!("a chunk of {n_poses} poses (at most {} fit)", self.max_poses)));
+        }
+        let slot = &mut self.slots[self.next_slot];
+        if slot.in_flight.is_some() {
+            return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
+        }
+        let gpu: Vec<GpuFrame> = frames.iter().map(GpuFrame::from).collect();
+        let params = GpuParams {
+            n_poses: n_poses as u32,
+            n_lines: self.n_lines as u32,
+            n_bodies: self.n_bodies as u32,
+            want_contacts: self.want_contacts as u32,
+        };
+        ctx.queue.write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+        ctx.queue.write_buffer(&slot.bodies, 0, bytemuck::cast_slice(&gpu));
+        let evals = n_poses * self.n_lines;
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("batch") });
+        if evals > 0 {
+            {
+                let mut pass = encoder
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("batch"), timestamp_writes: None });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &slot.bind, &[]);
+                let (x, y) = ctx.dispatch_size(evals);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            let bytes = evals as u64 * 4;
+            encoder.copy_buffer_to_buffer(&slot.length, 0, &slot.read_length, 0, bytes);
+            encoder.copy_buffer_to_buffer(&slot.status, 0, &slot.read_status, 0, bytes);
+            if self.want_contacts {
+                encoder.copy_buffer_to_buffer(&slot.contacts, 0, &slot.read_contacts, 0, bytes * 8);
+            }
+        }
+        let index = ctx.queue.submit([encoder.finish()]);
+        slot.in_flight = Some((n_poses, index));
+        self.next_slot = 1 - self.next_slot;
+        Ok(())
+    }
+
+    /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
+    pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
+        // The oldest chunk is in the slot after the one the next start will use.
+        let order = [self.next_slot, 1 - self.next_slot];
+        let Some(k) = order.into_iter().find(|&k| self.slots[k].in_flight.is_some()) else {
+            return Ok(None);
+        };
+        let slot = &mut self.slots[k];
+        let (n_poses, index) = slot.in_flight.take().expect("checked");
+        let evals = (n_poses * self.n_lines) as u64;
+        let contact_bytes = if self.want_contacts { evals * 32 } else { 0 };
+        let data = ctx.read_buffers(
+            &[(&slot.read_length, evals * 4), (&slot.read_status, evals * 4), (&slot.read_contacts, contact_bytes)],
+            Some(index),
+        )?;
+        let contacts = self.want_contacts.then(|| bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&data[2]));
+        let status = bytemuck::pod_collect_to_vec::<u8, u32>(&data[1]);
+        let lengths = bytemuck::pod_collect_to_vec::<u8, f32>(&data[0]);
+        Ok(Some(GpuChunk { n_poses, lengths, status, contacts }))
+    }
+}

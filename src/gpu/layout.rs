@@ -1,0 +1,131 @@
+//! Buffer element types shared with the WGSL kernels, each `#[repr(C)]` and `Pod`, padded by
+//! hand to 16 bytes, with its size asserted. WGSL twins: `shaders/common.wgsl` (Frame),
+//! `shaders/cases.wgsl` (Case, CaseOut), `shaders/batch.wgsl` (Params, LineDesc, Point). A test
+//! reflects the shaders with naga and checks every size and member offset against these.
+
+use bytemuck::{Pod, Zeroable};
+use nalgebra::Vector3;
+
+use crate::frame::Frame;
+
+/// Obstacle kind: no obstacle (a straight line).
+pub const KIND_NONE: u32 = 0;
+/// Obstacle kind: single sphere.
+pub const KIND_SPHERE: u32 = 1;
+/// Obstacle kind: single cylinder.
+pub const KIND_CYLINDER: u32 = 2;
+
+/// `wrap_after` of a line without an obstacle.
+pub const NO_OBSTACLE: u32 = u32::MAX;
+
+/// A vector as a WGSL `vec4<f32>` with w = 0.
+pub fn vec4(v: &Vector3<f64>) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, 0.0]
+}
+
+/// WGSL `Frame`: axes x, y, z and origin, each a vec4 with w = 0.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    /// x axis in the parent frame.
+    pub x: [f32; 4],
+    /// y axis.
+    pub y: [f32; 4],
+    /// z axis.
+    pub z: [f32; 4],
+    /// Origin.
+    pub origin: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 64);
+
+impl From<&Frame> for GpuFrame {
+    fn from(f: &Frame) -> GpuFrame {
+        let c = |i: usize| vec4(&f.axes.column(i).into_owned());
+        GpuFrame { x: c(0), y: c(1), z: c(2), origin: vec4(&f.origin) }
+    }
+}
+
+/// WGSL `Case` (shaders/cases.wgsl): one P/S pair in its obstacle's frame.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuCase {
+    /// `KIND_SPHERE` or `KIND_CYLINDER`.
+    pub kind: u32,
+    /// Signed radius.
+    pub radius: f32,
+    /// Padding.
+    pub _pad: [u32; 2],
+    /// P, w = 0.
+    pub p: [f32; 4],
+    /// S, w = 0.
+    pub s: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuCase>() == 48);
+
+/// WGSL `CaseOut`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuCaseOut {
+    /// Path length (the tangency kernel: the wrap angle).
+    pub length: f32,
+    /// Status code | flags << 8.
+    pub status: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+    /// Q (the tangency kernel: Q, ok, 0).
+    pub q: [f32; 4],
+    /// T (the tangency kernel: T, ok, 0).
+    pub t: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuCaseOut>() == 48);
+
+/// WGSL `Params` (shaders/batch.wgsl), a uniform.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuParams {
+    /// Poses in this dispatch.
+    pub n_poses: u32,
+    /// Lines on the GPU.
+    pub n_lines: u32,
+    /// Bodies per pose.
+    pub n_bodies: u32,
+    /// 1 to write the contact points Q and T.
+    pub want_contacts: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuParams>() == 16);
+
+/// WGSL `LineDesc`: one line, resident.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLine {
+    /// Index of its first point in the point buffer.
+    pub first_point: u32,
+    /// Number of points (origin, via points, insertion).
+    pub n_points: u32,
+    /// The obstacle sits between points `wrap_after` and `wrap_after + 1` ([`NO_OBSTACLE`]: none).
+    pub wrap_after: u32,
+    /// `KIND_*`.
+    pub kind: u32,
+    /// The body the obstacle is fixed on.
+    pub obstacle_body: u32,
+    /// Signed radius.
+    pub radius: f32,
+    /// Padding.
+    pub _pad: [u32; 2],
+    /// The obstacle's frame in its body's frame.
+    pub frame: GpuFrame,
+}
+const _: () = assert!(std::mem::size_of::<GpuLine>() == 96);
+
+/// WGSL `Point`: a point fixed on a body.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPoint {
+    /// The point in its body's frame, w = 0.
+    pub p: [f32; 4],
+    /// Body index.
+    pub body: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+const _: () = assert!(std::mem::size_of::<GpuPoint>() == 32);

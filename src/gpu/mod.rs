@@ -1,0 +1,240 @@
+//! The GPU side: a headless wgpu context (no window, no surface), the buffer layouts shared with
+//! the WGSL kernels, and the pipelines that run them.
+//!
+//! Adapter choice: a hardware adapter when there is one, else a software one (Vulkan lavapipe,
+//! then GL llvmpipe). `MUSCLEWRAP_BACKEND=vulkan|gl|cpu` forces a choice (`cpu`: no GPU at all).
+
+pub mod batch;
+pub mod cases;
+pub mod layout;
+pub mod shaders;
+
+use crate::error::{Error, Result};
+
+/// What `MUSCLEWRAP_BACKEND` asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// The best adapter of any backend.
+    Auto,
+    /// Vulkan only.
+    Vulkan,
+    /// OpenGL (ES) only.
+    Gl,
+    /// No GPU: everything on the CPU reference.
+    Cpu,
+}
+
+impl BackendChoice {
+    /// Reads `MUSCLEWRAP_BACKEND` (absent or empty: auto).
+    pub fn from_env() -> Result<BackendChoice> {
+        match std::env::var("MUSCLEWRAP_BACKEND").unwrap_or_default().to_ascii_lowercase().as_str() {
+            "" | "auto" => Ok(BackendChoice::Auto),
+            "vulkan" => Ok(BackendChoice::Vulkan),
+            "gl" | "gles" | "opengl" => Ok(BackendChoice::Gl),
+            "cpu" => Ok(BackendChoice::Cpu),
+            other => Err(Error::invalid("MUSCLEWRAP_BACKEND", other, "expected vulkan, gl or cpu")),
+        }
+    }
+
+    fn backends(self) -> wgpu::Backends {
+        match self {
+            BackendChoice::Auto => wgpu::Backends::all(),
+            BackendChoice::Vulkan => wgpu::Backends::VULKAN,
+            BackendChoice::Gl => wgpu::Backends::GL,
+            BackendChoice::Cpu => wgpu::Backends::empty(),
+        }
+    }
+}
+
+/// An adapter as `musclewrap info` and every report name it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdapterSummary {
+    /// The adapter's name, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)`.
+    pub name: String,
+    /// `Vulkan`, `Gl`, ...
+    pub backend: String,
+    /// `DiscreteGpu`, `IntegratedGpu`, `Cpu`, ...
+    pub device_type: String,
+    /// Driver and its version.
+    pub driver: String,
+}
+
+impl AdapterSummary {
+    fn of(info: &wgpu::AdapterInfo) -> AdapterSummary {
+        AdapterSummary {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            device_type: format!("{:?}", info.device_type),
+            driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}, {})", self.name, self.backend, self.device_type)
+    }
+}
+
+/// A device and queue on the chosen adapter.
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter it runs on.
+    pub adapter: AdapterSummary,
+    /// The limits the device was created with (the adapter's own, not wgpu's defaults).
+    pub limits: wgpu::Limits,
+}
+
+fn instance(backends: wgpu::Backends) -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor { backends, ..wgpu::InstanceDescriptor::new_without_display_handle() })
+}
+
+/// Rank of an adapter: hardware first, then Vulkan before GL among software ones.
+fn preference(info: &wgpu::AdapterInfo) -> u32 {
+    let hardware = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    };
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
+        _ => 1,
+    };
+    hardware * 2 + backend
+}
+
+/// Every adapter wgpu sees for `choice`, best first.
+pub fn adapters(choice: BackendChoice) -> Vec<AdapterSummary> {
+    let mut all = pollster::block_on(instance(choice.backends()).enumerate_adapters(choice.backends()));
+    all.sort_by_key(|a| preference(&a.get_info()));
+    all.iter().map(|a| AdapterSummary::of(&a.get_info())).collect()
+}
+
+impl GpuContext {
+    /// The best adapter for `choice`, with a device using the adapter's own limits. `Ok(None)`
+    /// when `choice` is `Cpu` or no adapter exists.
+    pub fn open(choice: BackendChoice) -> Result<Option<GpuContext>> {
+        if choice == BackendChoice::Cpu {
+            return Ok(None);
+        }
+        let mut all = pollster::block_on(instance(choice.backends()).enumerate_adapters(choice.backends()));
+        all.sort_by_key(|a| preference(&a.get_info()));
+        let Some(adapter) = all
+            .into_iter()
+            .find(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS))
+        else {
+            return Ok(None);
+        };
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("musclewrap"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", adapter.get_info().name)))?;
+        Ok(Some(GpuContext { device, queue, adapter: AdapterSummary::of(&adapter.get_info()), limits }))
+    }
+
+    /// [`GpuContext::open`] with the choice of `MUSCLEWRAP_BACKEND`.
+    pub fn from_env() -> Result<Option<GpuContext>> {
+        GpuContext::open(BackendChoice::from_env()?)
+    }
+
+    /// A compute pipeline for `entry` of `kernel` (layout derived from the shader).
+    pub fn pipeline(&self, kernel: &shaders::Kernel, entry: &str) -> Result<wgpu::ComputePipeline> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(kernel.name),
+            source: wgpu::ShaderSource::Wgsl(kernel.source.as_str().into()),
+        });
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("kernel {} entry {entry}: {e}", kernel.name)));
+        }
+        Ok(pipeline)
+    }
+
+    /// Largest storage binding and dispatch the device allows.
+    pub fn max_storage_binding(&self) -> u64 {
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
+    }
+
+    /// Workgroup counts (x, y) for `n` invocations of 64, within the per-dimension limit.
+    pub fn dispatch_size(&self, n: usize) -> (u32, u32) {
+        let groups = n.div_ceil(64).max(1) as u64;
+        let max = self.limits.max_compute_workgroups_per_dimension.max(1) as u64;
+        let x = groups.min(max);
+        let y = groups.div_ceil(x);
+        (x as u32, y as u32)
+    }
+
+    /// Reads back a buffer created with `MAP_READ`, blocking until the GPU is done with it.
+    pub fn read_buffer<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, len: usize) -> Result<Vec<T>> {
+        let bytes = (len * std::mem::size_of::<T>()) as u64;
+        let mut out = self.read_buffers(&[(buffer, bytes)], None)?;
+        Ok(bytemuck::pod_collect_to_vec::<u8, T>(&out.pop().unwrap_or_default()))
+    }
+
+    /// Maps several `MAP_READ` buffers (the first `bytes` of each), waits for submission `index`
+    /// (or for all work when `None`) and copies their contents out.
+    pub fn read_buffers(
+        &self,
+        buffers: &[(&wgpu::Buffer, u64)],
+        index: Option<wgpu::SubmissionIndex>,
+    ) -> Result<Vec<Vec<u8>>> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let mut mapped = 0;
+        for (k, (buffer, bytes)) in buffers.iter().enumerate() {
+            if *bytes > 0 {
+                let tx = tx.clone();
+                buffer.slice(..*bytes).map_async(wgpu::MapMode::Read, move |r| {
+                    let _ = tx.send((k, r));
+                });
+                mapped += 1;
+            }
+        }
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: index, timeout: None })
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        for _ in 0..mapped {
+            let (_, r) = rx.recv().map_err(|_| Error::Gpu("the GPU never answered a read".into()))?;
+            r.map_err(|e| Error::Gpu(format!("mapping a result buffer: {e}")))?;
+        }
+        let mut out = Vec::with_capacity(buffers.len());
+        for (buffer, bytes) in buffers {
+            if *bytes == 0 {
+                out.push(Vec::new());
+                continue;
+            }
+            let data = {
+                let view = buffer
+                    .slice(..*bytes)
+                    .get_mapped_range()
+                    .map_err(|e| Error::Gpu(format!("reading a result buffer: {e}")))?;
+                view.to_vec()
+            };
+            buffer.unmap();
+            out.push(data);
+        }
+        Ok(out)
+    }
+}
+
+/// Whether GPU tests must fail rather than skip without an adapter: `CI=true` or
+/// `MUSCLEWRAP_REQUIRE_GPU=1`.
+pub fn gpu_required() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
+        || std::env::var("MUSCLEWRAP_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}

@@ -1,0 +1,304 @@
+//! The WGSL kernels held to their CPU twins in src/wrap/, case by case, on the same
+//! f32-quantised inputs, and the shader/Rust layouts held to each other.
+
+mod common;
+
+use common::cases::{self, Set};
+use common::{gpu_of, gpu_or_skip, point, rng};
+use musclewrap::gpu::cases::{CasePipelines, Entry};
+use musclewrap::gpu::layout::{
+    GpuCase, GpuCaseOut, GpuFrame, GpuLine, GpuParams, GpuPoint, KIND_CYLINDER, KIND_SPHERE,
+};
+use musclewrap::gpu::{shaders, BackendChoice};
+use musclewrap::wrap::{cylinder, sphere, tangency};
+use musclewrap::Status;
+use nalgebra::{Vector2, Vector3};
+use rand::Rng;
+use wgpu::naga;
+
+fn module(kernel: &shaders::Kernel) -> naga::Module {
+    naga::front::wgsl::parse_str(&kernel.source)
+        .unwrap_or_else(|e| panic!("{}: {}", kernel.name, e.emit_to_string(&kernel.source)))
+}
+
+#[test]
+fn every_kernel_parses_and_validates_without_a_gpu() {
+    for kernel in shaders::all() {
+        let m = module(&kernel);
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+            .validate(&m)
+            .unwrap_or_else(|e| panic!("{}: {}", kernel.name, e.emit_to_string(&kernel.source)));
+        for entry in kernel.entry_points {
+            assert!(m.entry_points.iter().any(|e| e.name == *entry), "{}: no entry point {entry}", kernel.name);
+        }
+    }
+}
+
+/// Each WGSL struct's size and member offsets equal its Rust twin's.
+#[test]
+fn wgsl_structs_match_their_rust_twins() {
+    use std::mem::{offset_of, size_of};
+    let expect: [(&str, usize, Vec<(&str, usize)>); 7] = [
+        (
+            "Frame",
+            size_of::<GpuFrame>(),
+            vec![
+                ("x", offset_of!(GpuFrame, x)),
+                ("y", offset_of!(GpuFrame, y)),
+                ("z", offset_of!(GpuFrame, z)),
+                ("origin", offset_of!(GpuFrame, origin)),
+            ],
+        ),
+        (
+            "Case",
+            size_of::<GpuCase>(),
+            vec![
+                ("kind", offset_of!(GpuCase, kind)),
+                ("radius", offset_of!(GpuCase, radius)),
+                ("p", offset_of!(GpuCase, p)),
+                ("s", offset_of!(GpuCase, s)),
+            ],
+        ),
+        (
+            "CaseOut",
+            size_of::<GpuCaseOut>(),
+            vec![
+                ("length", offset_of!(GpuCaseOut, length)),
+                ("status", offset_of!(GpuCaseOut, status)),
+                ("q", offset_of!(GpuCaseOut, q)),
+                ("t", offset_of!(GpuCaseOut, t)),
+            ],
+        ),
+        (
+            "Params",
+            size_of::<GpuParams>(),
+            vec![("n_poses", 0), ("n_lines", 4), ("n_bodies", 8), ("want_contacts", 12)],
+        ),
+        (
+            "LineDesc",
+            size_of::<GpuLine>(),
+            vec![
+                ("first_point", offset_of!(GpuLine, first_point)),
+                ("n_points", offset_of!(GpuLine, n_points)),
+                ("wrap_after", offset_of!(GpuLine, wrap_after)),
+                ("kind", offset_of!(GpuLine, kind)),
+                ("obstacle_body", offset_of!(GpuLine, obstacle_body)),
+                ("radius", offset_of!(GpuLine, radius)),
+                ("frame", offset_of!(GpuLine, frame)),
+            ],
+        ),
+        ("Point", size_of::<GpuPoint>(), vec![("p", offset_of!(GpuPoint, p)), ("body", offset_of!(GpuPoint, body))]),
+        ("Wrap", 0, vec![]),
+    ];
+    let mut seen = 0;
+    for kernel in shaders::all() {
+        let m = module(&kernel);
+        for (_, ty) in m.types.iter() {
+            let (Some(name), naga::TypeInner::Struct { members, span }) = (&ty.name, &ty.inner) else { continue };
+            let Some((_, size, fields)) = expect.iter().find(|(n, _, _)| n == name) else { continue };
+            if *size == 0 {
+                continue; // function-local, never in a buffer
+            }
+            assert_eq!(*span as usize, *size, "{}: size of {name}", kernel.name);
+            for (field, offset) in fields {
+                let m = members
+                    .iter()
+                    .find(|m| m.name.as_deref() == Some(*field))
+                    .unwrap_or_else(|| panic!("{name}.{field} missing"));
+                assert_eq!(m.offset as usize, *offset, "{}: offset of {name}.{field}", kernel.name);
+            }
+            seen += 1;
+        }
+        // Shared constants equal the Rust side's.
+        for (name, value) in [
+            ("KIND_SPHERE", KIND_SPHERE),
+            ("KIND_CYLINDER", KIND_CYLINDER),
+            ("STATUS_WRAPPED", 1),
+            ("STATUS_INSIDE", 2),
+            ("FLAG_PIERCES", musclewrap::eval::flags::PIERCES as u32),
+        ] {
+            let c = m
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("{name} missing"))
+                .1;
+            let naga::Expression::Literal(naga::Literal::U32(v)) = m.global_expressions[c.init] else {
+                panic!("{name} is not a u32 literal")
+            };
+            assert_eq!(v, value, "{name}");
+        }
+    }
+    assert!(seen >= 6, "checked {seen} structs");
+}
+
+fn q32(v: Vector3<f64>) -> Vector3<f64> {
+    v.map(|c| c as f32 as f64)
+}
+
+fn case(kind: u32, r: f64, p: Vector3<f64>, s: Vector3<f64>) -> GpuCase {
+    let v = |x: Vector3<f64>| [x.x as f32, x.y as f32, x.z as f32, 0.0];
+    GpuCase { kind, radius: r as f32, _pad: [0; 2], p: v(p), s: v(s) }
+}
+
+fn v3(a: [f32; 4]) -> Vector3<f64> {
+    Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64)
+}
+
+/// Length tolerance of the GPU against the f64 reference on the same f32 inputs, for coordinates
+/// of order `scale`: max(1e-5 L, 1e-6 scale) (issue 4).
+fn length_tol(length: f64, scale: f64) -> f64 {
+    (1e-5 * length).max(1e-6 * scale)
+}
+
+#[test]
+fn tangency_kernel_matches_tangency_rs() {
+    let Some(ctx) = gpu_or_skip("tangency_kernel_matches_tangency_rs") else { return };
+    let pipes = CasePipelines::new(&ctx).unwrap();
+    let mut rng = rng(21);
+    let mut input = Vec::new();
+    for _ in 0..20_000 {
+        let r: f64 = rng.random_range(0.2..2.0) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        input.push(case(KIND_CYLINDER, r, q32(point(&mut rng, 4.0)), q32(point(&mut rng, 4.0))));
+    }
+    let out = pipes.run(&ctx, Entry::Tangency, &input).unwrap();
+    let (mut worst, mut near) = (0.0f64, 0);
+    for (c, o) in input.iter().zip(&out) {
+        let (p, s, r) =
+            (Vector2::new(c.p[0] as f64, c.p[1] as f64), Vector2::new(c.s[0] as f64, c.s[1] as f64), c.radius as f64);
+        let (q, t) = (tangency::tangent_from_start(p, r), tangency::tangent_to_end(s, r));
+        let gpu_ok = (o.q[2] == 1.0, o.t[2] == 1.0);
+        // Ok flags differ only within f32 rounding of the surface.
+        if (q.is_some(), t.is_some()) != gpu_ok {
+            assert!((p.norm() - r.abs()).abs() < 1e-6 || (s.norm() - r.abs()).abs() < 1e-6, "{c:?} {o:?}");
+            continue;
+        }
+        let (Some(q), Some(t)) = (q, t) else { continue };
+        let (gq, gt) = (Vector2::new(o.q[0] as f64, o.q[1] as f64), Vector2::new(o.t[0] as f64, o.t[1] as f64));
+        // f32 loses about sqrt(eps) in a tangent point near grazing (ρ → |R|).
+        let grazing = ((p.norm() - r.abs()) / r.abs()).min((s.norm() - r.abs()) / r.abs());
+        let tol = if grazing < 1e-3 { 3e-3 * r.abs() } else { 2e-5 * p.norm().max(s.norm()) };
+        let err = (gq - q).norm().max((gt - t).norm());
+        assert!(err <= tol, "{c:?}: tangent points off by {err}");
+        worst = worst.max(err / r.abs());
+        match (tangency::wrap_angle(q, t, r), o.length) {
+            (Some(a), g) if g >= 0.0 => assert!((a - g as f64).abs() < 1e-4, "{c:?}: angle {a} vs {g}"),
+            (None, g) if g < 0.0 => {}
+            (a, g) => {
+                // Only near 0° or 180°, within f32 rounding.
+                let swept = tangency::swept_angle(q, t, r);
+                assert!(
+                    swept < 1e-3 || (swept - std::f64::consts::PI).abs() < 1e-3 || swept > std::f64::consts::TAU - 1e-3,
+                    "{c:?}: {a:?} vs {g}"
+                );
+                near += 1;
+            }
+        }
+    }
+    eprintln!("tangency: worst tangent-point error {worst:.2e} R, {near} wrap decisions within rounding of 0°/180°");
+}
+
+/// Random sphere and cylinder cases on the same f32 inputs: lengths within
+/// max(1e-5 L, 1e-6 scale), status equal except within a small margin of the (A.2) threshold
+/// (counted), contact points within a measured tolerance, never a NaN.
+#[test]
+fn sphere_and_cylinder_kernels_match_their_cpu_twins() {
+    let Some(ctx) = gpu_or_skip("sphere_and_cylinder_kernels_match_their_cpu_twins") else { return };
+    let pipes = CasePipelines::new(&ctx).unwrap();
+    let mut rng = rng(22);
+    let mut input = Vec::new();
+    for i in 0..40_000 {
+        let kind = if i % 2 == 0 { KIND_SPHERE } else { KIND_CYLINDER };
+        let r: f64 =
+            rng.random_range(0.2..2.0) * if kind == KIND_CYLINDER && rng.random_bool(0.5) { -1.0 } else { 1.0 };
+        input.push(case(kind, r, q32(point(&mut rng, 4.0)), q32(point(&mut rng, 4.0))));
+    }
+    let out = pipes.run(&ctx, Entry::Wrap, &input).unwrap();
+    let scale = 4.0;
+    let (mut flips, mut wrapped, mut worst_len, mut worst_point) = (0, 0, 0.0f64, 0.0f64);
+    for (c, o) in input.iter().zip(&out) {
+        assert!(o.length.is_finite() && o.q.iter().chain(&o.t).all(|x| x.is_finite()), "NaN from the GPU: {c:?} {o:?}");
+        let (p, s, r) = (v3(c.p), v3(c.s), c.radius as f64);
+        let w = if c.kind == KIND_SPHERE { sphere::wrap_sphere(r, p, s) } else { cylinder::wrap_cylinder(r, p, s) };
+        let status = musclewrap::eval::status_from_code((o.status & 0xff) as u8).unwrap();
+        if status != w.status {
+            // Allowed only where the reference's decision is within a margin of its threshold:
+            // the arc is nearly 0 or nearly 180°, or a bounding point nearly on the surface.
+            let arc = if w.status == Status::Wrapped { w.segments()[1] } else { 0.0 };
+            let near_surface = |x: Vector3<f64>| {
+                let rho = if c.kind == KIND_SPHERE { x.norm() } else { x.xy().norm() };
+                (rho - r.abs()).abs() < 1e-5 * r.abs()
+            };
+            let near = arc < 2e-3 * r.abs()
+                || (arc - std::f64::consts::PI * r.abs()).abs() < 2e-3 * r.abs()
+                || near_surface(p)
+                || near_surface(s)
+                || w.status == Status::Straight;
+            assert!(near, "status {status:?} vs {:?} away from the threshold: {c:?} {w:?}", w.status);
+            flips += 1;
+            continue;
+        }
+        let err = (o.length as f64 - w.length).abs();
+        assert!(err <= length_tol(w.length, scale), "length {} vs {}: {c:?}", o.length, w.length);
+        worst_len = worst_len.max(err / w.length.max(1e-12));
+        if status == Status::Wrapped {
+            wrapped += 1;
+            let e = (v3(o.q) - w.points()[1]).norm().max((v3(o.t) - w.points()[2]).norm());
+            worst_point = worst_point.max(e);
+            assert!(e < 2e-3 * r.abs(), "contact points off by {e}: {c:?}");
+        }
+    }
+    eprintln!(
+        "sphere/cylinder on {}: {wrapped} wrapped, {flips} status flips near threshold of {}, worst relative length error {worst_len:.2e}, worst contact point error {worst_point:.2e}",
+        ctx.adapter,
+        input.len()
+    );
+    assert!(flips * 1000 < input.len(), "{flips} flips");
+}
+
+#[test]
+fn degenerate_cases_on_the_gpu_give_no_nan_and_the_reference_status() {
+    let Some(ctx) = gpu_or_skip("degenerate_cases_on_the_gpu_give_no_nan_and_the_reference_status") else { return };
+    let pipes = CasePipelines::new(&ctx).unwrap();
+    let list: Vec<_> = cases::all().into_iter().filter(|c| c.set != Set::CappedCylinder).collect();
+    let input: Vec<_> = list
+        .iter()
+        .map(|c| case(if c.set == Set::Sphere { KIND_SPHERE } else { KIND_CYLINDER }, c.radius, c.p, c.s))
+        .collect();
+    let out = pipes.run(&ctx, Entry::Wrap, &input).unwrap();
+    for (c, o) in list.iter().zip(&out) {
+        assert!(o.length.is_finite() && o.q.iter().chain(&o.t).all(|x| x.is_finite()), "{}: NaN", c.name);
+        let w = if c.set == Set::Sphere {
+            sphere::wrap_sphere(c.radius, c.p, c.s)
+        } else {
+            cylinder::wrap_cylinder(c.radius, c.p, c.s)
+        };
+        assert!(
+            (o.length as f64 - w.length).abs() <= length_tol(w.length, 5.0),
+            "{}: {} vs {}",
+            c.name,
+            o.length,
+            w.length
+        );
+        let status = musclewrap::eval::status_from_code((o.status & 0xff) as u8).unwrap();
+        // At the onset (and 1e-9 from it) f32 cannot resolve the decision; the length agrees.
+        let d = tangency::segment_distance_to_origin::<2>(&c.p.xy(), &c.s.xy());
+        let d = if c.set == Set::Sphere { tangency::segment_distance_to_origin::<3>(&c.p, &c.s) } else { d };
+        let at_onset =
+            matches!(c.expect, cases::Expect::Onset { .. }) || (d - c.radius.abs()).abs() < 1e-6 * c.radius.abs();
+        if !at_onset {
+            assert_eq!(status, w.status, "{}", c.name);
+        }
+    }
+}
+
+#[test]
+fn the_gl_backend_runs_a_kernel_too() {
+    let Some(ctx) = gpu_of(BackendChoice::Gl, "the_gl_backend_runs_a_kernel_too") else { return };
+    let pipes = CasePipelines::new(&ctx).unwrap();
+    let input = [case(KIND_CYLINDER, 1.0, Vector3::new(-2.0, -0.1, -1.0), Vector3::new(2.0, -0.1, 1.0))];
+    let out = pipes.run(&ctx, Entry::Wrap, &input).unwrap();
+    let w = cylinder::wrap_cylinder(1.0, v3(input[0].p), v3(input[0].s));
+    assert_eq!(out[0].status & 0xff, 1);
+    assert!((out[0].length as f64 - w.length).abs() < 1e-5 * w.length, "{} vs {}", out[0].length, w.length);
+}

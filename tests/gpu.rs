@@ -38,7 +38,8 @@ fn every_kernel_parses_and_validates_without_a_gpu() {
 #[test]
 fn wgsl_structs_match_their_rust_twins() {
     use std::mem::{offset_of, size_of};
-    let expect: [(&str, usize, Vec<(&str, usize)>); 7] = [
+    type Fields = Vec<(&'static str, usize)>;
+    let expect: [(&str, usize, Fields); 7] = [
         (
             "Frame",
             size_of::<GpuFrame>(),

@@ -4,9 +4,13 @@
 //! batch, on the GPU where a kernel exists for a line's obstacle set and on the CPU reference
 //! otherwise, and merges the two in order.
 
+use crate::error::{Error, Result};
 use crate::frame::Frame;
+use crate::gpu::batch::{self, BatchRunner};
+use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, line_pieces, Piece, PlacedObstacle};
 use crate::model::{Line, Model};
+use crate::poses::PoseSource;
 use crate::wrap::Status;
 
 /// Bits of the per-(pose, line) flags byte (`flags.npy`).
@@ -100,20 +104,221 @@ pub struct Batch {
     pub flags: Vec<u8>,
 }
 
-/// Every line at every pose of `poses` (row-major, `model.coordinates.len()` values a pose) on
-/// the CPU reference.
-pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64]) -> Batch {
-    let n = model.coordinates.len().max(1);
-    let n_poses = if model.coordinates.is_empty() { 0 } else { poses.len() / n };
-    let mut batch = Batch { n_poses, n_lines: lines.len(), ..Batch::default() };
-    for q in poses.chunks_exact(n).take(n_poses) {
+/// Every line at every pose of `poses` (row-major, `model.coordinates.len()` values a pose,
+/// `n_poses` poses) on the CPU reference.
+pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize) -> Batch {
+    let mut batch = Batch {
+        n_poses,
+        n_lines: lines.len(),
+        lengths: vec![0.0; n_poses * lines.len()],
+        status: vec![0; n_poses * lines.len()],
+        flags: vec![0; n_poses * lines.len()],
+    };
+    let all: Vec<usize> = (0..lines.len()).collect();
+    fill_cpu(model, lines, &all, poses, &mut batch);
+    batch
+}
+
+/// Evaluates the lines `which` on the CPU reference into `batch`.
+fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], batch: &mut Batch) {
+    if which.is_empty() {
+        return;
+    }
+    let n = model.coordinates.len();
+    for k in 0..batch.n_poses {
+        let q = &poses[k * n..(k + 1) * n];
         let frames = body_frames(model, q);
-        for line in lines {
-            let r = evaluate_line(model, line, q, &frames);
-            batch.lengths.push(r.length);
-            batch.status.push(status_code(r.status));
-            batch.flags.push(r.flags);
+        for &l in which {
+            let r = evaluate_line(model, &lines[l], q, &frames);
+            let i = k * batch.n_lines + l;
+            batch.lengths[i] = r.length;
+            batch.status[i] = status_code(r.status);
+            batch.flags[i] = r.flags;
         }
     }
-    batch
+}
+
+/// Where [`Evaluator`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceChoice {
+    /// The GPU when one is found (`MUSCLEWRAP_BACKEND` may force one), else the CPU.
+    Auto,
+    /// The GPU, or an error when there is none.
+    Gpu,
+    /// The CPU reference only.
+    Cpu,
+}
+
+struct GpuPart {
+    ctx: GpuContext,
+    runner: BatchRunner,
+    on_gpu: Vec<usize>,
+}
+
+/// One chunk of a run: the poses and every line's results at them.
+pub struct Chunk<'a> {
+    /// Index of the chunk's first pose in the whole batch.
+    pub first_pose: usize,
+    /// The poses, row-major, radians.
+    pub poses: &'a [f64],
+    /// Results for every line.
+    pub batch: Batch,
+}
+
+/// One entry point over CPU and GPU: lines whose obstacle set has a GPU kernel run there, the
+/// others on the CPU reference in the same call, merged in line order.
+pub struct Evaluator<'m> {
+    model: &'m Model,
+    lines: Vec<Line>,
+    gpu: Option<GpuPart>,
+    on_cpu: Vec<usize>,
+}
+
+impl<'m> Evaluator<'m> {
+    /// An evaluator of `lines` of `model`. With the GPU, the lines stay resident on it and chunks
+    /// take at most `max_chunk_poses` poses (fewer where the device's limits say so).
+    pub fn new(
+        model: &'m Model,
+        lines: Vec<Line>,
+        choice: DeviceChoice,
+        max_chunk_poses: usize,
+    ) -> Result<Evaluator<'m>> {
+        let ctx = match choice {
+            DeviceChoice::Cpu => None,
+            DeviceChoice::Auto => GpuContext::from_env()?,
+            DeviceChoice::Gpu => Some(GpuContext::from_env()?.ok_or_else(|| {
+                Error::Gpu(
+                    "no GPU adapter found (install mesa-vulkan-drivers for the software one, or use --device cpu)"
+                        .into(),
+                )
+            })?),
+        };
+        let Some(ctx) = ctx else {
+            let on_cpu = (0..lines.len()).collect();
+            return Ok(Evaluator { model, lines, gpu: None, on_cpu });
+        };
+        let mut on_gpu = Vec::new();
+        let mut on_cpu = Vec::new();
+        let mut descs = Vec::new();
+        for (i, line) in lines.iter().enumerate() {
+            match batch::gpu_line(model, line) {
+                Some(d) => {
+                    on_gpu.push(i);
+                    descs.push(d);
+                }
+                None => on_cpu.push(i),
+            }
+        }
+        let runner = BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false)?;
+        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), on_cpu })
+    }
+
+    /// The lines evaluated.
+    pub fn lines(&self) -> &[Line] {
+        &self.lines
+    }
+
+    /// The adapter the GPU lines run on, if any.
+    pub fn adapter(&self) -> Option<&AdapterSummary> {
+        self.gpu.as_ref().map(|g| &g.ctx.adapter)
+    }
+
+    /// For each line, whether it runs on the GPU.
+    pub fn on_gpu(&self) -> Vec<bool> {
+        let mut v = vec![false; self.lines.len()];
+        if let Some(g) = &self.gpu {
+            for &i in &g.on_gpu {
+                v[i] = true;
+            }
+        }
+        v
+    }
+
+    /// The most poses a chunk holds.
+    pub fn chunk_poses(&self, wanted: usize) -> usize {
+        self.gpu.as_ref().map_or(wanted, |g| g.runner.max_poses().min(wanted)).max(1)
+    }
+
+    /// Evaluates every pose of `source`, chunk by chunk (at most `chunk_poses` poses each), and
+    /// hands each chunk to `sink` in order. On the GPU two chunks are in flight: one computes
+    /// while the CPU lines of the previous one are evaluated and its results read back.
+    /// Returns the number of poses.
+    pub fn run(
+        &mut self,
+        source: &mut PoseSource,
+        chunk_poses: usize,
+        mut sink: impl FnMut(Chunk<'_>) -> Result<()>,
+    ) -> Result<usize> {
+        let chunk_poses = self.chunk_poses(chunk_poses);
+        let n = self.model.coordinates.len();
+        let mut next_first = 0;
+        let mut in_flight: std::collections::VecDeque<(usize, usize, Vec<f64>)> = Default::default();
+        loop {
+            let mut poses = Vec::with_capacity(chunk_poses * n);
+            let got = source.next_chunk(n, chunk_poses, &mut poses)?;
+            if got > 0 {
+                match &mut self.gpu {
+                    Some(g) => {
+                        let frames: Vec<Frame> =
+                            (0..got).flat_map(|k| body_frames(self.model, &poses[k * n..(k + 1) * n])).collect();
+                        g.runner.start(&g.ctx, &frames)?;
+                        in_flight.push_back((next_first, got, poses));
+                    }
+                    None => {
+                        let batch = evaluate_cpu(self.model, &self.lines, &poses, got);
+                        sink(Chunk { first_pose: next_first, poses: &poses, batch })?;
+                    }
+                }
+                next_first += got;
+            }
+            let drain = got == 0 || in_flight.len() == 2;
+            if drain {
+                if let Some((first, count, poses)) = in_flight.pop_front() {
+                    let batch = self.finish_chunk(&poses, count)?;
+                    sink(Chunk { first_pose: first, poses: &poses, batch })?;
+                }
+            }
+            if got == 0 && in_flight.is_empty() {
+                return Ok(next_first);
+            }
+        }
+    }
+
+    /// The CPU lines of the oldest GPU chunk (while the GPU works), then its GPU results, merged.
+    fn finish_chunk(&mut self, poses: &[f64], n_poses: usize) -> Result<Batch> {
+        let n_lines = self.lines.len();
+        let mut batch = Batch {
+            n_poses,
+            n_lines,
+            lengths: vec![0.0; n_poses * n_lines],
+            status: vec![0; n_poses * n_lines],
+            flags: vec![0; n_poses * n_lines],
+        };
+        fill_cpu(self.model, &self.lines, &self.on_cpu, poses, &mut batch);
+        let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
+        let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        if out.n_poses != n_poses {
+            return Err(Error::Gpu(format!("chunk of {} poses came back for {n_poses}", out.n_poses)));
+        }
+        let m = g.on_gpu.len();
+        for k in 0..n_poses {
+            for (j, &l) in g.on_gpu.iter().enumerate() {
+                let (length, word) = (out.lengths[k * m + j], out.status[k * m + j]);
+                let i = k * n_lines + l;
+                // No NaN leaves unflagged: a non-finite GPU length is re-evaluated on the CPU.
+                if length.is_finite() {
+                    batch.lengths[i] = length as f64;
+                    batch.status[i] = (word & 0xff) as u8;
+                    batch.flags[i] = (word >> 8) as u8;
+                } else {
+                    let q = &poses[k * self.model.coordinates.len()..(k + 1) * self.model.coordinates.len()];
+                    let r = evaluate_line(self.model, &self.lines[l], q, &body_frames(self.model, q));
+                    batch.lengths[i] = r.length;
+                    batch.status[i] = status_code(r.status);
+                    batch.flags[i] = r.flags;
+                }
+            }
+        }
+        Ok(batch)
+    }
 }

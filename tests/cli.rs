@@ -1,11 +1,17 @@
 //! `musclewrap eval` end to end: JSON Lines in, JSON Lines out, in order, errors on their line.
 
+mod common;
+
 use std::io::Write;
 use std::process::{Command, Stdio};
 
 fn eval(input: &str) -> (bool, Vec<serde_json::Value>) {
+    eval_on(input, "cpu")
+}
+
+fn eval_on(input: &str, device: &str) -> (bool, Vec<serde_json::Value>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_musclewrap"))
-        .args(["eval", "-"])
+        .args(["eval", "-", "--device", device])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -64,4 +70,24 @@ fn a_bad_line_gets_an_error_line_and_the_run_goes_on() {
     assert!(err(4).contains("p = [2,0]"), "{}", err(4));
     assert_eq!(lines[5]["status"], "inside");
     assert_eq!(lines[5]["length"], 2.5);
+}
+
+#[test]
+fn eval_on_the_gpu_gives_the_same_format_and_lengths_within_f32() {
+    if common::gpu_or_skip("eval_on_the_gpu_gives_the_same_format_and_lengths_within_f32").is_none() {
+        return;
+    }
+    let input = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cases.jsonl")).unwrap();
+    let (ok, gpu) = eval_on(&input, "gpu");
+    let (_, cpu) = eval(&input);
+    assert!(ok);
+    assert_eq!(gpu.len(), cpu.len());
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert_eq!(g["id"], c["id"]);
+        assert_eq!(g["status"], c["status"]);
+        let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+        assert_eq!(keys(g), keys(c), "same fields");
+        let (lg, lc) = (g["length"].as_f64().unwrap(), c["length"].as_f64().unwrap());
+        assert!((lg - lc).abs() <= 1e-5 * lc, "{}: {lg} vs {lc}", g["id"]);
+    }
 }

@@ -122,12 +122,24 @@ impl GpuContext {
         if choice == BackendChoice::Cpu {
             return Ok(None);
         }
-        let mut all = pollster::block_on(instance(choice.backends()).enumerate_adapters(choice.backends()));
-        all.sort_by_key(|a| preference(&a.get_info()));
-        let Some(adapter) = all
-            .into_iter()
-            .find(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS))
-        else {
+        // Auto looks at GL only when no other backend has an adapter (opening GL just to rank
+        // it costs an EGL display).
+        let tiers: &[wgpu::Backends] = match choice {
+            BackendChoice::Auto => &[wgpu::Backends::PRIMARY, wgpu::Backends::GL],
+            _ => &[choice.backends()],
+        };
+        let mut found = None;
+        for &backends in tiers {
+            let mut all = pollster::block_on(instance(backends).enumerate_adapters(backends));
+            all.sort_by_key(|a| preference(&a.get_info()));
+            found = all
+                .into_iter()
+                .find(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS));
+            if found.is_some() {
+                break;
+            }
+        }
+        let Some(adapter) = found else {
             return Ok(None);
         };
         let limits = adapter.limits();

@@ -154,17 +154,67 @@ pub fn error_json(id: &Value, error: &Error) -> Value {
     json!({ "id": id, "error": error.to_string() })
 }
 
-/// Evaluates one input line: `Ok` with the result line, or `Err` with the error line.
-pub fn eval_line(line: &str) -> std::result::Result<Value, Value> {
-    let case = parse_case(line).map_err(|(id, e)| error_json(&id, &e))?;
-    match case.obstacle.wrap(&case.p, &case.s) {
-        Ok(w) if w.length.is_finite() && w.points().iter().all(|p| p.iter().all(|c| c.is_finite())) => {
-            Ok(result_json(&case.id, &case.obstacle, &w))
+/// Answers a block of parsed cases in order: `Ok` with the result line, `Err` with the error
+/// line. With a GPU, sphere and cylinder cases run there (f32) and the others on the CPU
+/// reference; without, everything runs on the CPU reference.
+pub fn eval_cases<T>(
+    block: &[(T, std::result::Result<Case, Value>)],
+    gpu: Option<(&crate::gpu::GpuContext, &crate::gpu::cases::CasePipelines)>,
+) -> Result<Vec<std::result::Result<Value, Value>>> {
+    let mut answers: Vec<Option<std::result::Result<Value, Value>>> = vec![None; block.len()];
+    let mut on_gpu = Vec::new();
+    let mut gpu_cases = Vec::new();
+    for (i, (_, parsed)) in block.iter().enumerate() {
+        let case = match parsed {
+            Err(e) => {
+                answers[i] = Some(Err(e.clone()));
+                continue;
+            }
+            Ok(c) => c,
+        };
+        if gpu.is_some() {
+            if let Some(g) = crate::gpu::cases::gpu_case(&case.obstacle, &case.p, &case.s) {
+                on_gpu.push(i);
+                gpu_cases.push(g);
+                continue;
+            }
         }
-        Ok(_) => Err(error_json(
-            &case.id,
-            &Error::invalid("case", &case.id, "the path came out non-finite (a bug: please report it)"),
-        )),
+        answers[i] = Some(eval_case(case));
+    }
+    if let Some((ctx, pipes)) = gpu {
+        let out = pipes.run(ctx, crate::gpu::cases::Entry::Wrap, &gpu_cases)?;
+        for (&i, o) in on_gpu.iter().zip(&out) {
+            let Ok(case) = &block[i].1 else { unreachable!("only parsed cases go to the GPU") };
+            let w = crate::gpu::cases::to_wrap_result(&case.obstacle, &case.p, &case.s, o);
+            answers[i] = Some(finite_result(case, &w));
+        }
+    }
+    Ok(answers.into_iter().map(|a| a.expect("every case answered")).collect())
+}
+
+fn eval_case(case: &Case) -> std::result::Result<Value, Value> {
+    match case.obstacle.wrap(&case.p, &case.s) {
+        Ok(w) => finite_result(case, &w),
         Err(e) => Err(error_json(&case.id, &e)),
     }
+}
+
+/// The result line, or an error line if anything came out non-finite (never expected: the
+/// line says so rather than print a NaN).
+fn finite_result(case: &Case, w: &WrapResult) -> std::result::Result<Value, Value> {
+    if w.length.is_finite() && w.points().iter().all(|p| p.iter().all(|c| c.is_finite())) {
+        Ok(result_json(&case.id, &case.obstacle, w))
+    } else {
+        Err(error_json(
+            &case.id,
+            &Error::invalid("case", &case.id, "the path came out non-finite (a bug: please report it)"),
+        ))
+    }
+}
+
+/// Evaluates one input line on the CPU reference: `Ok` with the result line, or `Err` with the
+/// error line.
+pub fn eval_line(line: &str) -> std::result::Result<Value, Value> {
+    let case = parse_case(line).map_err(|(id, e)| error_json(&id, &e))?;
+    eval_case(&case)
 }

@@ -1,0 +1,82 @@
+//! The Evaluator: GPU lines held to the CPU reference across whole sweeps, CPU-only lines merged
+//! in order, chunked runs equal to unchunked ones.
+
+mod common;
+
+use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
+use musclewrap::model::{file, Model};
+use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+
+const ARM: &str = include_str!("data/arm.toml");
+
+/// Everything a run produced, chunks concatenated.
+struct Run {
+    lengths: Vec<f64>,
+    status: Vec<u8>,
+    flags: Vec<u8>,
+    poses: Vec<f64>,
+    on_gpu: Vec<bool>,
+    chunks: usize,
+}
+
+/// Runs the whole source through an evaluator, collecting every chunk in order.
+fn run_all(model: &Model, device: DeviceChoice, grid: &[&str], chunk: usize) -> Run {
+    let axes = grid.iter().map(|g| parse_grid_arg(model, g).unwrap()).collect();
+    let mut source = PoseSource::Grid(Grid::new(model, axes));
+    let mut ev = Evaluator::new(model, model.lines(), device, chunk).unwrap();
+    let (mut lengths, mut status, mut flags, mut poses) = (vec![], vec![], vec![], vec![]);
+    let mut expected_first = 0;
+    let mut chunks = 0;
+    let n = ev
+        .run(&mut source, chunk, |c| {
+            assert_eq!(c.first_pose, expected_first, "chunks arrive in order");
+            expected_first += c.batch.n_poses;
+            chunks += 1;
+            lengths.extend(&c.batch.lengths);
+            status.extend(&c.batch.status);
+            flags.extend(&c.batch.flags);
+            poses.extend_from_slice(c.poses);
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(n, expected_first);
+    Run { lengths, status, flags, poses, on_gpu: ev.on_gpu(), chunks }
+}
+
+#[test]
+fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
+    let Some(_ctx) = common::gpu_or_skip("gpu_and_cpu_lines_merge_in_order_and_match_the_reference") else { return };
+    let m = file::from_str(ARM, "arm.toml").unwrap();
+    let grid = ["elbow_flexion=0:140:0.5", "elevation=10:90:20"];
+    let Run { lengths: gl, status: gs, poses, on_gpu, chunks, .. } = run_all(&m, DeviceChoice::Gpu, &grid, 100);
+    // The extensor (one cylinder) runs on the GPU; the flexor lines (a conditional via point) on the CPU.
+    assert_eq!(on_gpu, [true, false, false, false, false]);
+    assert!(chunks > 2, "several chunks, {chunks}");
+    let n_poses = poses.len() / m.coordinates.len();
+    let reference = evaluate_cpu(&m, &m.lines(), &poses, n_poses);
+    let mut wrapped = 0;
+    for (i, (&l, &s)) in gl.iter().zip(&gs).enumerate() {
+        let (r, rs) = (reference.lengths[i], reference.status[i]);
+        if on_gpu[i % 5] {
+            assert!((l - r).abs() <= (1e-5 * r).max(1e-6 * 0.4), "eval {i}: {l} vs {r}");
+            if s != rs {
+                // Only at the wrap onset, where the lengths agree anyway.
+                assert!((l - r).abs() < 1e-6, "status flip away from onset at eval {i}");
+            }
+            wrapped += (s == 1) as usize;
+        } else {
+            assert_eq!((l, s), (r, rs), "CPU lines are the reference itself");
+        }
+    }
+    assert!(wrapped > 0 && wrapped < n_poses, "the extensor wraps over part of the sweep: {wrapped} of {n_poses}");
+}
+
+#[test]
+fn a_chunked_cpu_run_equals_one_batch() {
+    let m = file::from_str(ARM, "arm.toml").unwrap();
+    let grid = ["elbow_flexion=0:140:1"];
+    let Run { lengths: a, status: sa, flags: fa, poses, chunks, .. } = run_all(&m, DeviceChoice::Cpu, &grid, 7);
+    assert!(chunks >= 20);
+    let whole = evaluate_cpu(&m, &m.lines(), &poses, poses.len() / m.coordinates.len());
+    assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));
+}

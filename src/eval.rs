@@ -61,13 +61,13 @@ pub fn evaluate_line(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) ->
     let mut r = LineResult { length: 0.0, status: Status::Straight, flags: 0 };
     for piece in line_pieces(model, line, q, frames) {
         match piece {
-            Piece::Straight(a, b) => r.length += (b - a).norm(),
+            Piece::Straight(a, b) => r.length += (b.x - a.x).norm(),
             Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p, s, .. } => {
-                r.length += (s - p).norm();
+                r.length += (s.x - p.x).norm();
                 r.flags |= flags::UNWRAPPED_OBSTACLE;
             }
             Piece::Wrap { placed: PlacedObstacle::Set(set), p, s, .. } => {
-                let w = set.wrap_finite(&p, &s);
+                let w = set.wrap_finite(&p.x, &s.x);
                 r.length += w.length;
                 r.status = match (r.status, w.status) {
                     (Status::Inside, _) | (_, Status::Inside) => Status::Inside,

@@ -87,13 +87,22 @@ pub fn place_obstacle(model: &Model, index: usize, frames: &[Frame]) -> PlacedOb
     }
 }
 
+/// A point of a line at one pose: where it is in the root frame and the body it moves with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Anchor {
+    /// Position in the root frame.
+    pub x: Vector3<f64>,
+    /// The body it is fixed on.
+    pub body: usize,
+}
+
 /// A piece of a line at one pose, in the root frame.
 // A short-lived value built per pose and line: boxing the obstacle would cost an allocation each.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Piece {
     /// A straight segment between two consecutive points.
-    Straight(Vector3<f64>, Vector3<f64>),
+    Straight(Anchor, Anchor),
     /// An obstacle set between its bounding points P and S.
     Wrap {
         /// Index into [`Model::obstacles`].
@@ -101,9 +110,9 @@ pub enum Piece {
         /// The obstacle in the root frame.
         placed: PlacedObstacle,
         /// Bounding-fixed via point before it.
-        p: Vector3<f64>,
+        p: Anchor,
         /// Bounding-fixed via point after it.
-        s: Vector3<f64>,
+        s: Anchor,
     },
 }
 
@@ -111,22 +120,22 @@ pub enum Piece {
 /// joined by straight segments, with each obstacle between the points around it.
 pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> Vec<Piece> {
     let mut pieces = Vec::new();
-    let mut last: Option<Vector3<f64>> = None;
+    let mut last: Option<Anchor> = None;
     let mut pending: Option<usize> = None;
     for e in &line.elements {
         match e {
             LineElement::Obstacle(o) => pending = Some(*o),
             LineElement::Point(p) if p.active(q) => {
-                let x = frames[p.body].to_parent(&p.point);
+                let here = Anchor { x: frames[p.body].to_parent(&p.point), body: p.body };
                 if let Some(prev) = last {
                     pieces.push(match pending.take() {
                         Some(obstacle) => {
-                            Piece::Wrap { obstacle, placed: place_obstacle(model, obstacle, frames), p: prev, s: x }
+                            Piece::Wrap { obstacle, placed: place_obstacle(model, obstacle, frames), p: prev, s: here }
                         }
-                        None => Piece::Straight(prev, x),
+                        None => Piece::Straight(prev, here),
                     });
                 }
-                last = Some(x);
+                last = Some(here);
             }
             LineElement::Point(_) => {}
         }
@@ -154,7 +163,7 @@ pub fn bounding_points_in_obstacle_frames(
                     PlacedObstacle::Set(ObstacleSet::DoubleCylinder(o)) => (*o.u.frame(), *o.v.frame()),
                     PlacedObstacle::Ellipsoid { frame, .. } => (*frame, *frame),
                 };
-                Some((obstacle, fp.to_local(&p), fs.to_local(&s)))
+                Some((obstacle, fp.to_local(&p.x), fs.to_local(&s.x)))
             }
         })
         .collect()

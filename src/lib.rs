@@ -24,6 +24,7 @@ pub mod gpu;
 pub mod io;
 pub mod kinematics;
 pub mod model;
+pub mod moment_arm;
 pub mod poses;
 pub mod wrap;
 

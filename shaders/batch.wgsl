@@ -9,6 +9,17 @@ struct Params {
     n_lines: u32,
     n_bodies: u32,
     want_contacts: u32,
+    n_moments: u32,     // coordinates to take moment arms about (0: none)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// The instantaneous motion of one coordinate at one pose: rotation about `axis` through
+// `centre`, root frame (src/moment_arm.rs, CoordinateMotion).
+struct Motion {
+    axis: vec4<f32>,    // w unused
+    centre: vec4<f32>,  // w unused
 }
 
 struct LineDesc {
@@ -38,6 +49,31 @@ struct Point {
 @group(0) @binding(4) var<storage, read_write> out_length: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out_status: array<u32>;
 @group(0) @binding(6) var<storage, read_write> out_contacts: array<vec4<f32>>; // 2 per evaluation when wanted
+@group(0) @binding(7) var<storage, read> motions: array<Motion>;     // n_poses × n_moments
+@group(0) @binding(8) var<storage, read> body_masks: array<u32>;     // bit k: moment coordinate k moves the body
+@group(0) @binding(9) var<storage, read_write> out_moments: array<f32>; // n_evaluations × n_moments
+
+// Velocity of the point x of `body` under moment coordinate k at `pose`.
+fn velocity(pose: u32, k: u32, body: u32, x: vec3<f32>) -> vec3<f32> {
+    if ((body_masks[body] & (1u << k)) == 0u) {
+        return vec3<f32>(0.0);
+    }
+    let m = motions[pose * params.n_moments + k];
+    return cross(m.axis.xyz, x - m.centre.xyz);
+}
+
+// Adds û·(v_b − v_a) of the straight piece a → b to every moment coordinate's dL/dq.
+fn add_piece(pose: u32, a: vec3<f32>, body_a: u32, b: vec3<f32>, body_b: u32, dl: ptr<function, array<f32, 32>>) {
+    let d = b - a;
+    let n = length(d);
+    if (n == 0.0) {
+        return;
+    }
+    let u = d / n;
+    for (var k = 0u; k < params.n_moments; k = k + 1u) {
+        (*dl)[k] = (*dl)[k] + dot(u, velocity(pose, k, body_b, b) - velocity(pose, k, body_a, a));
+    }
+}
 
 fn world_point(pose: u32, pt: Point) -> vec3<f32> {
     return frame_to_parent(bodies[pose * params.n_bodies + pt.body], pt.p.xyz);
@@ -56,9 +92,14 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
     var flags = 0u;
     var q = vec3<f32>(0.0);
     var t = vec3<f32>(0.0);
-    var prev = world_point(pose, points[line.first_point]);
+    // dL/dq per moment coordinate: the straight pieces' directions against their ends'
+    // velocities (src/moment_arm.rs); arcs ride on their rigid obstacle and add nothing.
+    var dl: array<f32, 32>;
+    var prev_point = points[line.first_point];
+    var prev = world_point(pose, prev_point);
     for (var k = 1u; k < line.n_points; k = k + 1u) {
-        let next = world_point(pose, points[line.first_point + k]);
+        let next_point = points[line.first_point + k];
+        let next = world_point(pose, next_point);
         if (line.kind != KIND_NONE && k - 1u == line.wrap_after) {
             // The obstacle's frame in the root frame: its body's frame composed with its own.
             let b = bodies[pose * params.n_bodies + line.obstacle_body];
@@ -70,10 +111,25 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
             flags = flags | select(0u, FLAG_PIERCES, w.pierces);
             q = frame_to_parent(b, frame_to_parent(line.frame, w.q));
             t = frame_to_parent(b, frame_to_parent(line.frame, w.t));
+            if (params.n_moments > 0u) {
+                if (w.status == STATUS_WRAPPED) {
+                    add_piece(pose, prev, prev_point.body, q, line.obstacle_body, &dl);
+                    add_piece(pose, t, line.obstacle_body, next, next_point.body, &dl);
+                } else {
+                    add_piece(pose, prev, prev_point.body, next, next_point.body, &dl);
+                }
+            }
         } else {
             length = length + distance(prev, next);
+            if (params.n_moments > 0u) {
+                add_piece(pose, prev, prev_point.body, next, next_point.body, &dl);
+            }
         }
         prev = next;
+        prev_point = next_point;
+    }
+    for (var k = 0u; k < params.n_moments; k = k + 1u) {
+        out_moments[i * params.n_moments + k] = -dl[k];
     }
     out_length[i] = length;
     out_status[i] = status | (flags << 8u);

@@ -10,6 +10,7 @@ use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, line_pieces, Piece, PlacedObstacle};
 use crate::model::{Line, Model};
+use crate::moment_arm::{coordinate_motions, moment_arms};
 use crate::poses::PoseSource;
 use crate::wrap::Status;
 
@@ -102,29 +103,43 @@ pub struct Batch {
     pub status: Vec<u8>,
     /// [`flags`] per (pose, line).
     pub flags: Vec<u8>,
+    /// Moment arms per (pose, line, moment coordinate), empty when none were asked for.
+    pub moment_arms: Vec<f64>,
+    /// Number of moment coordinates.
+    pub n_moments: usize,
+}
+
+impl Batch {
+    fn zeros(n_poses: usize, n_lines: usize, n_moments: usize) -> Batch {
+        let n = n_poses * n_lines;
+        Batch {
+            n_poses,
+            n_lines,
+            lengths: vec![0.0; n],
+            status: vec![0; n],
+            flags: vec![0; n],
+            moment_arms: vec![0.0; n * n_moments],
+            n_moments,
+        }
+    }
 }
 
 /// Every line at every pose of `poses` (row-major, `model.coordinates.len()` values a pose,
-/// `n_poses` poses) on the CPU reference.
-pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize) -> Batch {
-    let mut batch = Batch {
-        n_poses,
-        n_lines: lines.len(),
-        lengths: vec![0.0; n_poses * lines.len()],
-        status: vec![0; n_poses * lines.len()],
-        flags: vec![0; n_poses * lines.len()],
-    };
+/// `n_poses` poses) on the CPU reference, with analytic moment arms about `moments`.
+pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize, moments: &[usize]) -> Batch {
+    let mut batch = Batch::zeros(n_poses, lines.len(), moments.len());
     let all: Vec<usize> = (0..lines.len()).collect();
-    fill_cpu(model, lines, &all, poses, &mut batch);
+    fill_cpu(model, lines, &all, poses, moments, &mut batch);
     batch
 }
 
 /// Evaluates the lines `which` on the CPU reference into `batch`.
-fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], batch: &mut Batch) {
+fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], moments: &[usize], batch: &mut Batch) {
     if which.is_empty() {
         return;
     }
     let n = model.coordinates.len();
+    let m = moments.len();
     for k in 0..batch.n_poses {
         let q = &poses[k * n..(k + 1) * n];
         let frames = body_frames(model, q);
@@ -134,6 +149,10 @@ fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], batch
             batch.lengths[i] = r.length;
             batch.status[i] = status_code(r.status);
             batch.flags[i] = r.flags;
+            if m > 0 {
+                let arms = moment_arms(model, &lines[l], q, &frames, moments);
+                batch.moment_arms[i * m..(i + 1) * m].copy_from_slice(&arms);
+            }
         }
     }
 }
@@ -172,17 +191,21 @@ pub struct Evaluator<'m> {
     lines: Vec<Line>,
     gpu: Option<GpuPart>,
     on_cpu: Vec<usize>,
+    moments: Vec<usize>,
 }
 
 impl<'m> Evaluator<'m> {
-    /// An evaluator of `lines` of `model`. With the GPU, the lines stay resident on it and chunks
-    /// take at most `max_chunk_poses` poses (fewer where the device's limits say so).
+    /// An evaluator of `lines` of `model`, with moment arms about the coordinates `moments`.
+    /// With the GPU, the lines stay resident on it and chunks take at most `max_chunk_poses`
+    /// poses (fewer where the device's limits say so).
     pub fn new(
         model: &'m Model,
         lines: Vec<Line>,
         choice: DeviceChoice,
         max_chunk_poses: usize,
+        moments: &[usize],
     ) -> Result<Evaluator<'m>> {
+        let moments = moments.to_vec();
         let ctx = match choice {
             DeviceChoice::Cpu => None,
             DeviceChoice::Auto => GpuContext::from_env()?,
@@ -195,7 +218,7 @@ impl<'m> Evaluator<'m> {
         };
         let Some(ctx) = ctx else {
             let on_cpu = (0..lines.len()).collect();
-            return Ok(Evaluator { model, lines, gpu: None, on_cpu });
+            return Ok(Evaluator { model, lines, gpu: None, on_cpu, moments });
         };
         let mut on_gpu = Vec::new();
         let mut on_cpu = Vec::new();
@@ -209,8 +232,8 @@ impl<'m> Evaluator<'m> {
                 None => on_cpu.push(i),
             }
         }
-        let runner = BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false)?;
-        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), on_cpu })
+        let runner = BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments)?;
+        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), on_cpu, moments })
     }
 
     /// The lines evaluated.
@@ -259,13 +282,21 @@ impl<'m> Evaluator<'m> {
             if got > 0 {
                 match &mut self.gpu {
                     Some(g) => {
-                        let frames: Vec<Frame> =
-                            (0..got).flat_map(|k| body_frames(self.model, &poses[k * n..(k + 1) * n])).collect();
-                        g.runner.start(&g.ctx, &frames)?;
+                        let mut frames: Vec<Frame> = Vec::with_capacity(got * self.model.bodies.len());
+                        let mut motions = Vec::new();
+                        for k in 0..got {
+                            let q = &poses[k * n..(k + 1) * n];
+                            let f = body_frames(self.model, q);
+                            if !self.moments.is_empty() {
+                                motions.push(coordinate_motions(self.model, q, &f));
+                            }
+                            frames.extend(f);
+                        }
+                        g.runner.start(&g.ctx, &frames, &motions)?;
                         in_flight.push_back((next_first, got, poses));
                     }
                     None => {
-                        let batch = evaluate_cpu(self.model, &self.lines, &poses, got);
+                        let batch = evaluate_cpu(self.model, &self.lines, &poses, got, &self.moments);
                         sink(Chunk { first_pose: next_first, poses: &poses, batch })?;
                     }
                 }
@@ -287,14 +318,9 @@ impl<'m> Evaluator<'m> {
     /// The CPU lines of the oldest GPU chunk (while the GPU works), then its GPU results, merged.
     fn finish_chunk(&mut self, poses: &[f64], n_poses: usize) -> Result<Batch> {
         let n_lines = self.lines.len();
-        let mut batch = Batch {
-            n_poses,
-            n_lines,
-            lengths: vec![0.0; n_poses * n_lines],
-            status: vec![0; n_poses * n_lines],
-            flags: vec![0; n_poses * n_lines],
-        };
-        fill_cpu(self.model, &self.lines, &self.on_cpu, poses, &mut batch);
+        let n_m = self.moments.len();
+        let mut batch = Batch::zeros(n_poses, n_lines, n_m);
+        fill_cpu(self.model, &self.lines, &self.on_cpu, poses, &self.moments, &mut batch);
         let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
         let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
         if out.n_poses != n_poses {
@@ -306,16 +332,23 @@ impl<'m> Evaluator<'m> {
                 let (length, word) = (out.lengths[k * m + j], out.status[k * m + j]);
                 let i = k * n_lines + l;
                 // No NaN leaves unflagged: a non-finite GPU length is re-evaluated on the CPU.
-                if length.is_finite() {
+                let arms = &out.moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
+                if length.is_finite() && arms.iter().all(|a| a.is_finite()) {
                     batch.lengths[i] = length as f64;
                     batch.status[i] = (word & 0xff) as u8;
                     batch.flags[i] = (word >> 8) as u8;
+                    for (dst, a) in batch.moment_arms[i * n_m..(i + 1) * n_m].iter_mut().zip(arms) {
+                        *dst = *a as f64;
+                    }
                 } else {
                     let q = &poses[k * self.model.coordinates.len()..(k + 1) * self.model.coordinates.len()];
-                    let r = evaluate_line(self.model, &self.lines[l], q, &body_frames(self.model, q));
+                    let frames = body_frames(self.model, q);
+                    let r = evaluate_line(self.model, &self.lines[l], q, &frames);
                     batch.lengths[i] = r.length;
                     batch.status[i] = status_code(r.status);
                     batch.flags[i] = r.flags;
+                    let arms = moment_arms(self.model, &self.lines[l], q, &frames, &self.moments);
+                    batch.moment_arms[i * n_m..(i + 1) * n_m].copy_from_slice(&arms);
                 }
             }
         }

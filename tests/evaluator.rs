@@ -15,6 +15,7 @@ struct Run {
     status: Vec<u8>,
     flags: Vec<u8>,
     poses: Vec<f64>,
+    arms: Vec<f64>,
     on_gpu: Vec<bool>,
     chunks: usize,
 }
@@ -23,8 +24,9 @@ struct Run {
 fn run_all(model: &Model, device: DeviceChoice, grid: &[&str], chunk: usize) -> Run {
     let axes = grid.iter().map(|g| parse_grid_arg(model, g).unwrap()).collect();
     let mut source = PoseSource::Grid(Grid::new(model, axes));
-    let mut ev = Evaluator::new(model, model.lines(), device, chunk).unwrap();
-    let (mut lengths, mut status, mut flags, mut poses) = (vec![], vec![], vec![], vec![]);
+    let moments: Vec<usize> = (0..model.coordinates.len()).collect();
+    let mut ev = Evaluator::new(model, model.lines(), device, chunk, &moments).unwrap();
+    let (mut lengths, mut status, mut flags, mut poses, mut arms) = (vec![], vec![], vec![], vec![], vec![]);
     let mut expected_first = 0;
     let mut chunks = 0;
     let n = ev
@@ -35,12 +37,13 @@ fn run_all(model: &Model, device: DeviceChoice, grid: &[&str], chunk: usize) -> 
             lengths.extend(&c.batch.lengths);
             status.extend(&c.batch.status);
             flags.extend(&c.batch.flags);
+            arms.extend(&c.batch.moment_arms);
             poses.extend_from_slice(c.poses);
             Ok(())
         })
         .unwrap();
     assert_eq!(n, expected_first);
-    Run { lengths, status, flags, poses, on_gpu: ev.on_gpu(), chunks }
+    Run { lengths, status, flags, poses, arms, on_gpu: ev.on_gpu(), chunks }
 }
 
 #[test]
@@ -48,13 +51,16 @@ fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
     let Some(_ctx) = common::gpu_or_skip("gpu_and_cpu_lines_merge_in_order_and_match_the_reference") else { return };
     let m = file::from_str(ARM, "arm.toml").unwrap();
     let grid = ["elbow_flexion=0:140:0.5", "elevation=10:90:20"];
-    let Run { lengths: gl, status: gs, poses, on_gpu, chunks, .. } = run_all(&m, DeviceChoice::Gpu, &grid, 100);
+    let Run { lengths: gl, status: gs, poses, arms, on_gpu, chunks, .. } = run_all(&m, DeviceChoice::Gpu, &grid, 100);
     // The extensor (one cylinder) runs on the GPU; the flexor lines (a conditional via point) on the CPU.
     assert_eq!(on_gpu, [true, false, false, false, false]);
     assert!(chunks > 2, "several chunks, {chunks}");
     let n_poses = poses.len() / m.coordinates.len();
-    let reference = evaluate_cpu(&m, &m.lines(), &poses, n_poses);
+    let moments: Vec<usize> = (0..m.coordinates.len()).collect();
+    let nm = moments.len();
+    let reference = evaluate_cpu(&m, &m.lines(), &poses, n_poses, &moments);
     let mut wrapped = 0;
+    let mut worst_arm = 0.0f64;
     for (i, (&l, &s)) in gl.iter().zip(&gs).enumerate() {
         let (r, rs) = (reference.lengths[i], reference.status[i]);
         if on_gpu[i % 5] {
@@ -62,12 +68,21 @@ fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
             if s != rs {
                 // Only at the wrap onset, where the lengths agree anyway.
                 assert!((l - r).abs() < 1e-6, "status flip away from onset at eval {i}");
+                continue;
+            }
+            // Moment arms in f32: within 1e-5 of the model's scale (0.4 m) of the reference.
+            for k in 0..nm {
+                let (a, b) = (arms[i * nm + k], reference.moment_arms[i * nm + k]);
+                assert!((a - b).abs() < 1e-5 * 0.4, "eval {i} coordinate {k}: {a} vs {b}");
+                worst_arm = worst_arm.max((a - b).abs());
             }
             wrapped += (s == 1) as usize;
         } else {
             assert_eq!((l, s), (r, rs), "CPU lines are the reference itself");
+            assert_eq!(arms[i * nm..(i + 1) * nm], reference.moment_arms[i * nm..(i + 1) * nm]);
         }
     }
+    eprintln!("worst GPU moment arm error {worst_arm:.2e} m");
     assert!(wrapped > 0 && wrapped < n_poses, "the extensor wraps over part of the sweep: {wrapped} of {n_poses}");
 }
 
@@ -77,6 +92,7 @@ fn a_chunked_cpu_run_equals_one_batch() {
     let grid = ["elbow_flexion=0:140:1"];
     let Run { lengths: a, status: sa, flags: fa, poses, chunks, .. } = run_all(&m, DeviceChoice::Cpu, &grid, 7);
     assert!(chunks >= 20);
-    let whole = evaluate_cpu(&m, &m.lines(), &poses, poses.len() / m.coordinates.len());
+    let moments: Vec<usize> = (0..m.coordinates.len()).collect();
+    let whole = evaluate_cpu(&m, &m.lines(), &poses, poses.len() / m.coordinates.len(), &moments);
     assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));
 }

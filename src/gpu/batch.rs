@@ -4,11 +4,15 @@
 
 use wgpu::util::DeviceExt;
 
-use super::layout::{vec4, GpuFrame, GpuLine, GpuParams, GpuPoint, KIND_CYLINDER, KIND_NONE, KIND_SPHERE, NO_OBSTACLE};
+use super::layout::{
+    vec4, GpuFrame, GpuLine, GpuMotion, GpuParams, GpuPoint, KIND_CYLINDER, KIND_NONE, KIND_SPHERE, MAX_MOMENTS,
+    NO_OBSTACLE,
+};
 use super::{shaders, GpuContext};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::model::{Line, LineElement, Model, ObstacleShape};
+use crate::moment_arm::{moves_with, CoordinateMotion};
 
 /// The GPU description of `line`, when the batch kernel can evaluate it: every point fixed
 /// (no conditional via point) and at most one obstacle, a sphere or a cylinder.
@@ -44,6 +48,9 @@ pub fn gpu_line(model: &Model, line: &Line) -> Option<(GpuLine, Vec<GpuPoint>)> 
 struct Slot {
     params: wgpu::Buffer,
     bodies: wgpu::Buffer,
+    motions: wgpu::Buffer,
+    moments: wgpu::Buffer,
+    read_moments: wgpu::Buffer,
     length: wgpu::Buffer,
     status: wgpu::Buffer,
     contacts: wgpu::Buffer,
@@ -64,6 +71,8 @@ pub struct GpuChunk {
     pub status: Vec<u32>,
     /// Q and T per (pose, GPU line), when asked for.
     pub contacts: Option<Vec<[f32; 4]>>,
+    /// Moment arms per (pose, GPU line, moment coordinate).
+    pub moments: Vec<f32>,
 }
 
 /// The resident model and two buffer sets for the batch kernel.
@@ -74,19 +83,39 @@ pub struct BatchRunner {
     n_bodies: usize,
     max_poses: usize,
     want_contacts: bool,
+    moment_coordinates: Vec<usize>,
     next_slot: usize,
 }
 
 impl BatchRunner {
     /// Uploads `lines` (each already known to have a GPU description) and sizes chunks of at
-    /// most `max_poses` poses to the device's limits.
+    /// most `max_poses` poses to the device's limits; moment arms are taken about
+    /// `moment_coordinates` (at most [`MAX_MOMENTS`]).
     pub fn new(
         ctx: &GpuContext,
         model: &Model,
         lines: &[(GpuLine, Vec<GpuPoint>)],
         max_poses: usize,
         want_contacts: bool,
+        moment_coordinates: &[usize],
     ) -> Result<BatchRunner> {
+        if moment_coordinates.len() > MAX_MOMENTS {
+            return Err(Error::Gpu(format!(
+                "moment arms about {} coordinates (the kernel takes {MAX_MOMENTS})",
+                moment_coordinates.len()
+            )));
+        }
+        let n_m = moment_coordinates.len();
+        // Bit k of a body's mask: moment coordinate k moves it.
+        let masks: Vec<u32> = (0..model.bodies.len())
+            .map(|b| {
+                moment_coordinates
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &c)| moves_with(model, b, model.coordinates[c].body))
+                    .fold(0u32, |m, (k, _)| m | (1 << k))
+            })
+            .collect();
         let pipeline = ctx.pipeline(&shaders::batch(), "evaluate")?;
         let mut descs = Vec::with_capacity(lines.len());
         let mut points = Vec::new();
@@ -106,7 +135,7 @@ impl BatchRunner {
         let n_lines = lines.len();
         let n_bodies = model.bodies.len();
         let binding = ctx.max_storage_binding();
-        let per_pose_out = (n_lines.max(1) * if want_contacts { 32 } else { 4 }) as u64;
+        let per_pose_out = (n_lines.max(1) * if want_contacts { 32 } else { 4 }.max(4 * n_m)) as u64;
         let per_pose_in = (n_bodies * std::mem::size_of::<GpuFrame>()) as u64;
         let by_binding = (binding / per_pose_out.max(per_pose_in)).max(1) as usize;
         let by_dispatch =
@@ -123,6 +152,7 @@ impl BatchRunner {
             })
         };
         let lines_buf = storage("lines", bytemuck::cast_slice(&descs));
+        let masks_buf = storage("body masks", bytemuck::cast_slice(&masks));
         let points_buf = storage("points", bytemuck::cast_slice(&points));
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -136,7 +166,14 @@ impl BatchRunner {
         let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let make_slot = |k: usize| {
-            let params = buffer("params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let params = buffer("params", 32, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let motions = buffer(
+                "motions",
+                (max_poses * n_m * 32) as u64,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            let moments = buffer("moments", evals * 4 * n_m as u64, out);
+            let read_moments = buffer("read moments", evals * 4 * n_m as u64, read);
             let bodies = buffer(
                 "bodies",
                 max_poses as u64 * per_pose_in,
@@ -159,11 +196,17 @@ impl BatchRunner {
                     wgpu::BindGroupEntry { binding: 4, resource: length.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 5, resource: status.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 6, resource: contacts.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 7, resource: motions.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 8, resource: masks_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 9, resource: moments.as_entire_binding() },
                 ],
             });
             Slot {
                 params,
                 bodies,
+                motions,
+                moments,
+                read_moments,
                 length,
                 status,
                 contacts,
@@ -175,7 +218,16 @@ impl BatchRunner {
             }
         };
         let slots = [make_slot(0), make_slot(1)];
-        Ok(BatchRunner { pipeline, slots, n_lines, n_bodies, max_poses, want_contacts, next_slot: 0 })
+        Ok(BatchRunner {
+            pipeline,
+            slots,
+            n_lines,
+            n_bodies,
+            max_poses,
+            want_contacts,
+            moment_coordinates: moment_coordinates.to_vec(),
+            next_slot: 0,
+        })
     }
 
     /// The most poses one chunk takes.
@@ -188,10 +240,11 @@ impl BatchRunner {
         self.slots.iter().any(|s| s.in_flight.is_some())
     }
 
-    /// Uploads the body frames of a chunk of poses (`n_bodies` per pose, root frame) and starts
-    /// the kernel on it. At most two chunks are in flight: [`BatchRunner::finish`] the oldest
-    /// first.
-    pub fn start(&mut self, ctx: &GpuContext, frames: &[Frame]) -> Result<()> {
+    /// Uploads the body frames of a chunk of poses (`n_bodies` per pose, root frame) and the
+    /// motions of every model coordinate at each pose (`motions`, model-coordinate order, one
+    /// set a pose; empty without moment arms), and starts the kernel on it. At most two chunks
+    /// are in flight: [`BatchRunner::finish`] the oldest first.
+    pub fn start(&mut self, ctx: &GpuContext, frames: &[Frame], motions: &[Vec<CoordinateMotion>]) -> Result<()> {
         let n_poses = frames.len() / self.n_bodies.max(1);
         if n_poses > self.max_poses || n_poses == 0 {
             return Err(Error::Gpu(format!("a chunk of {n_poses} poses (at most {} fit)", self.max_poses)));
@@ -201,14 +254,31 @@ impl BatchRunner {
             return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
         }
         let gpu: Vec<GpuFrame> = frames.iter().map(GpuFrame::from).collect();
+        let n_m = self.moment_coordinates.len();
         let params = GpuParams {
             n_poses: n_poses as u32,
             n_lines: self.n_lines as u32,
             n_bodies: self.n_bodies as u32,
             want_contacts: self.want_contacts as u32,
+            n_moments: n_m as u32,
+            _pad: [0; 3],
         };
         ctx.queue.write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
         ctx.queue.write_buffer(&slot.bodies, 0, bytemuck::cast_slice(&gpu));
+        if n_m > 0 {
+            if motions.len() != n_poses {
+                return Err(Error::Gpu(format!("{} motion sets for {n_poses} poses", motions.len())));
+            }
+            let m: Vec<GpuMotion> = motions
+                .iter()
+                .flat_map(|pose| {
+                    self.moment_coordinates
+                        .iter()
+                        .map(|&c| GpuMotion { axis: vec4(&pose[c].axis), centre: vec4(&pose[c].centre) })
+                })
+                .collect();
+            ctx.queue.write_buffer(&slot.motions, 0, bytemuck::cast_slice(&m));
+        }
         let evals = n_poses * self.n_lines;
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("batch") });
         if evals > 0 {
@@ -225,6 +295,9 @@ impl BatchRunner {
             encoder.copy_buffer_to_buffer(&slot.status, 0, &slot.read_status, 0, bytes);
             if self.want_contacts {
                 encoder.copy_buffer_to_buffer(&slot.contacts, 0, &slot.read_contacts, 0, bytes * 8);
+            }
+            if n_m > 0 {
+                encoder.copy_buffer_to_buffer(&slot.moments, 0, &slot.read_moments, 0, bytes * n_m as u64);
             }
         }
         let index = ctx.queue.submit([encoder.finish()]);
@@ -244,13 +317,20 @@ impl BatchRunner {
         let (n_poses, index) = slot.in_flight.take().expect("checked");
         let evals = (n_poses * self.n_lines) as u64;
         let contact_bytes = if self.want_contacts { evals * 32 } else { 0 };
+        let moment_bytes = evals * 4 * self.moment_coordinates.len() as u64;
         let data = ctx.read_buffers(
-            &[(&slot.read_length, evals * 4), (&slot.read_status, evals * 4), (&slot.read_contacts, contact_bytes)],
+            &[
+                (&slot.read_length, evals * 4),
+                (&slot.read_status, evals * 4),
+                (&slot.read_contacts, contact_bytes),
+                (&slot.read_moments, moment_bytes),
+            ],
             Some(index),
         )?;
+        let moments = bytemuck::pod_collect_to_vec::<u8, f32>(&data[3]);
         let contacts = self.want_contacts.then(|| bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&data[2]));
         let status = bytemuck::pod_collect_to_vec::<u8, u32>(&data[1]);
         let lengths = bytemuck::pod_collect_to_vec::<u8, f32>(&data[0]);
-        Ok(Some(GpuChunk { n_poses, lengths, status, contacts }))
+        Ok(Some(GpuChunk { n_poses, lengths, status, contacts, moments }))
     }
 }

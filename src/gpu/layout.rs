@@ -91,8 +91,27 @@ pub struct GpuParams {
     pub n_bodies: u32,
     /// 1 to write the contact points Q and T.
     pub want_contacts: u32,
+    /// Coordinates to take moment arms about (at most [`MAX_MOMENTS`]).
+    pub n_moments: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<GpuParams>() == 16);
+const _: () = assert!(std::mem::size_of::<GpuParams>() == 32);
+
+/// The most coordinates the batch kernel takes moment arms about in one run (the length of its
+/// `dl` array and of a body's bit mask).
+pub const MAX_MOMENTS: usize = 32;
+
+/// WGSL `Motion`: one coordinate's instantaneous rotation at one pose, root frame.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMotion {
+    /// Unit axis, w = 0.
+    pub axis: [f32; 4],
+    /// A point on the axis, w = 0.
+    pub centre: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuMotion>() == 32);
 
 /// WGSL `LineDesc`: one line, resident.
 #[repr(C)]

@@ -1,6 +1,7 @@
 //! Shared test helpers: seeded random geometry and the named degenerate cases.
 #![allow(dead_code)]
 
+pub mod brute;
 pub mod cases;
 
 use nalgebra::{Matrix3, Vector3};

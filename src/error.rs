@@ -44,6 +44,9 @@ pub enum Error {
     /// The GPU could not do what was asked (no device, a kernel that does not compile, ...).
     #[error("GPU: {0}")]
     Gpu(String),
+    /// A plot that could not be drawn.
+    #[error("plot: {0}")]
+    Plot(String),
     /// A file that could not be read or written.
     #[error("{path}: {source}")]
     Io {

@@ -26,6 +26,7 @@ pub mod kinematics;
 pub mod model;
 pub mod moment_arm;
 pub mod poses;
+pub mod sweep;
 pub mod wrap;
 
 pub use error::{Error, Result};

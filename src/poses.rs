@@ -139,6 +139,11 @@ pub struct CsvRows {
 }
 
 impl CsvRows {
+    /// The model coordinates the file's columns give, in column order.
+    pub fn columns(&self) -> &[usize] {
+        &self.columns
+    }
+
     /// Opens `path` and checks its header against the model's coordinates.
     pub fn open(model: &Model, path: &std::path::Path) -> Result<CsvRows> {
         let name = path.display().to_string();

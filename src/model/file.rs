@@ -12,6 +12,21 @@ use super::{
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 
+/// The K2 right shoulder of van der Helm et al. (1992), built into the binary.
+pub const K2_SHOULDER: &str = include_str!("../../data/k2_shoulder.toml");
+/// The illustrative elbow after Garner & Pandy (2000), built into the binary.
+pub const GARNER_ELBOW: &str = include_str!("../../data/garner_elbow.toml");
+
+/// The embedded K2 shoulder model, the default of `musclewrap sweep`.
+pub fn k2_shoulder() -> Result<Model> {
+    from_str(K2_SHOULDER, "<embedded data/k2_shoulder.toml>")
+}
+
+/// The embedded illustrative elbow model.
+pub fn garner_elbow() -> Result<Model> {
+    from_str(GARNER_ELBOW, "<embedded data/garner_elbow.toml>")
+}
+
 /// Reads a model file.
 pub fn load(path: &std::path::Path) -> Result<Model> {
     let text =

@@ -1,0 +1,135 @@
+//! A streaming .npy writer (NumPy format 1.0, little-endian, C order) that writes a file whole or
+//! not at all: data goes to `NAME.partial` and is renamed into place by [`NpyWriter::finish`];
+//! dropping an unfinished writer removes the partial file.
+
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Element types the writer takes.
+pub trait Element: Copy {
+    /// NumPy's dtype string.
+    const DESCR: &'static str;
+    /// Appends the little-endian bytes of `self`.
+    fn put(self, out: &mut Vec<u8>);
+}
+
+impl Element for f64 {
+    const DESCR: &'static str = "<f8";
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+impl Element for f32 {
+    const DESCR: &'static str = "<f4";
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+impl Element for u8 {
+    const DESCR: &'static str = "|u1";
+    fn put(self, out: &mut Vec<u8>) {
+        out.push(self);
+    }
+}
+
+/// Header length in bytes, fixed so that the row count can be patched in at the end.
+const HEADER: usize = 128;
+
+/// An .npy file of shape (rows, inner...), rows counted as they are written.
+pub struct NpyWriter {
+    path: PathBuf,
+    partial: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    descr: &'static str,
+    inner: Vec<usize>,
+    values: u64,
+    buf: Vec<u8>,
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io { path: path.display().to_string(), source }
+}
+
+fn header(descr: &str, shape: &[usize]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    while h.len() < HEADER - 10 - 1 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    out.extend_from_slice(h.as_bytes());
+    out
+}
+
+impl NpyWriter {
+    /// Starts `path` (written as `path.partial` until finished) for elements of type `T` and
+    /// rows of shape `inner`.
+    pub fn create<T: Element>(path: &Path, inner: &[usize]) -> Result<NpyWriter> {
+        let partial = path.with_extension("npy.partial");
+        let file = std::fs::File::create(&partial).map_err(io(&partial))?;
+        let mut file = std::io::BufWriter::new(file);
+        file.write_all(&header(T::DESCR, &[0].iter().chain(inner).copied().collect::<Vec<_>>()))
+            .map_err(io(&partial))?;
+        Ok(NpyWriter {
+            path: path.to_path_buf(),
+            partial,
+            file: Some(file),
+            descr: T::DESCR,
+            inner: inner.to_vec(),
+            values: 0,
+            buf: Vec::new(),
+        })
+    }
+
+    /// Appends values (whole rows, in C order).
+    pub fn write<T: Element>(&mut self, values: &[T]) -> Result<()> {
+        debug_assert_eq!(T::DESCR, self.descr);
+        self.buf.clear();
+        for v in values {
+            v.put(&mut self.buf);
+        }
+        self.values += values.len() as u64;
+        let file = self.file.as_mut().expect("not finished");
+        file.write_all(&self.buf).map_err(io(&self.partial))
+    }
+
+    /// Writes the final shape into the header and renames the file into place.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let row: u64 = self.inner.iter().product::<usize>().max(1) as u64;
+        if !self.values.is_multiple_of(row) {
+            return Err(Error::invalid(self.path.display().to_string(), self.values, "values do not fill whole rows"));
+        }
+        let rows = (self.values / row) as usize;
+        let mut file =
+            self.file.take().expect("not finished").into_inner().map_err(|e| io(&self.partial)(e.into_error()))?;
+        let shape: Vec<usize> = [rows].iter().chain(&self.inner).copied().collect();
+        file.seek(SeekFrom::Start(0)).map_err(io(&self.partial))?;
+        file.write_all(&header(self.descr, &shape)).map_err(io(&self.partial))?;
+        file.sync_all().map_err(io(&self.partial))?;
+        drop(file);
+        std::fs::rename(&self.partial, &self.path).map_err(io(&self.path))?;
+        Ok(self.path.clone())
+    }
+}
+
+impl Drop for NpyWriter {
+    fn drop(&mut self) {
+        if self.file.is_some() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}
+
+/// Writes a whole small text file atomically (temporary name, then rename).
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let partial = path.with_extension(format!("{}.partial", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    std::fs::write(&partial, contents).map_err(io(&partial))?;
+    std::fs::rename(&partial, path).map_err(io(path))
+}

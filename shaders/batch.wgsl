@@ -129,7 +129,7 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
         prev_point = next_point;
     }
     for (var k = 0u; k < params.n_moments; k = k + 1u) {
-        out_moments[i * params.n_moments + k] = -dl[k];
+        out_moments[i * params.n_moments + k] = 0.0 - dl[k]; // never -0.0
     }
     out_length[i] = length;
     out_status[i] = status | (flags << 8u);

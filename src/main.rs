@@ -28,8 +28,63 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Device::Cpu)]
         device: Device,
     },
+    /// Sweep a model through a range of motion: every line of every muscle at every pose,
+    /// lengths, status and moment arms to .npy, tables to CSV, a summary, plots and a check.
+    Sweep(SweepArgs),
     /// List the GPU adapters wgpu sees, the one musclewrap would choose and its limits.
     Info,
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// A model file (TOML), or an embedded model: `k2_shoulder` (the default) or `garner_elbow`.
+    #[arg(default_value = "k2_shoulder")]
+    model: String,
+    /// A grid axis NAME=START:STOP:STEP in degrees (repeat for a multi-axis grid); the other
+    /// coordinates stay at their defaults. Default: the model's `[sweep]`.
+    #[arg(long = "grid", value_name = "NAME=START:STOP:STEP")]
+    grid: Vec<String>,
+    /// Poses from a file instead: CSV (header = coordinate names, degrees) or .npy (one column
+    /// per model coordinate, in the model's order, degrees).
+    #[arg(long, value_name = "FILE", conflicts_with = "grid")]
+    poses: Option<std::path::PathBuf>,
+    /// Where to evaluate: the best adapter (auto), the GPU or the CPU reference.
+    #[arg(long, value_enum, default_value_t = SweepDevice::Auto)]
+    device: SweepDevice,
+    /// Output directory.
+    #[arg(long, default_value = "musclewrap-out")]
+    out: std::path::PathBuf,
+    /// Re-evaluate this many random (pose, line) pairs with the f64 reference (0: no check).
+    #[arg(long, default_value_t = 2000)]
+    check: usize,
+    /// Also plot the straight-line model beside the obstacle-set model.
+    #[arg(long)]
+    straight: bool,
+    /// Print only the closing table and errors.
+    #[arg(long)]
+    quiet: bool,
+    /// Skip results.csv (the long table), for huge sweeps.
+    #[arg(long)]
+    no_results_csv: bool,
+    /// Skip the plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// A grid outside a coordinate's range is an error rather than a warning.
+    #[arg(long)]
+    strict: bool,
+    /// Poses per chunk (the GPU may take fewer).
+    #[arg(long, default_value_t = 65_536)]
+    chunk: usize,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SweepDevice {
+    /// The GPU when one is found, else the CPU.
+    Auto,
+    /// The GPU, or an error.
+    Gpu,
+    /// The CPU reference.
+    Cpu,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -44,6 +99,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Eval { file, device } => eval(&file, device),
+        Command::Sweep(args) => sweep(args),
         Command::Info => info(),
     };
     match outcome {
@@ -53,6 +109,133 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn load_model(name: &str) -> musclewrap::Result<(musclewrap::Model, String)> {
+    use musclewrap::model::file;
+    match name {
+        "k2_shoulder" => Ok((file::k2_shoulder()?, "embedded k2_shoulder".into())),
+        "garner_elbow" => Ok((file::garner_elbow()?, "embedded garner_elbow".into())),
+        path => Ok((file::load(std::path::Path::new(path))?, path.to_string())),
+    }
+}
+
+fn sweep(a: SweepArgs) -> musclewrap::Result<ExitCode> {
+    use musclewrap::sweep::{PoseInput, SweepOptions};
+    use std::io::IsTerminal;
+    let (model, model_source) = load_model(&a.model)?;
+    let input = match (&a.poses, a.grid.is_empty()) {
+        (Some(path), _) => {
+            let is_npy = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+            if is_npy {
+                PoseInput::Npy(path.clone())
+            } else {
+                PoseInput::Csv(path.clone())
+            }
+        }
+        (None, false) => {
+            let axes = a
+                .grid
+                .iter()
+                .map(|g| musclewrap::poses::parse_grid_arg(&model, g))
+                .collect::<musclewrap::Result<Vec<_>>>()?;
+            for w in musclewrap::poses::out_of_range(&model, &axes) {
+                if a.strict {
+                    return Err(musclewrap::Error::Poses {
+                        source_name: "--grid".into(),
+                        message: format!("{w} (--strict)"),
+                    });
+                }
+                eprintln!("musclewrap: warning: {w}");
+            }
+            PoseInput::Grid(axes)
+        }
+        (None, true) if model.sweep.is_empty() => {
+            return Err(musclewrap::Error::Poses {
+                source_name: model_source.clone(),
+                message: "the model has no [sweep]: give --grid NAME=START:STOP:STEP or --poses FILE".into(),
+            })
+        }
+        (None, true) => PoseInput::Grid(model.sweep.clone()),
+    };
+    musclewrap::sweep::check_writable(&a.out)?;
+    let opts = SweepOptions {
+        out_dir: a.out.clone(),
+        device: match a.device {
+            SweepDevice::Auto => musclewrap::eval::DeviceChoice::Auto,
+            SweepDevice::Gpu => musclewrap::eval::DeviceChoice::Gpu,
+            SweepDevice::Cpu => musclewrap::eval::DeviceChoice::Cpu,
+        },
+        check: a.check,
+        straight: a.straight,
+        results_csv: !a.no_results_csv,
+        plots: !a.no_plots,
+        chunk_poses: a.chunk.max(1),
+        model_source: model_source.clone(),
+    };
+    let terminal = std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let mut last_line = std::time::Instant::now();
+    let bar = (!a.quiet && terminal).then(|| {
+        let b = indicatif::ProgressBar::new(0);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {elapsed_precise} [{bar:40}] {pos}/{len} poses ({per_sec}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        b
+    });
+    let mut progress = |done: usize, total: Option<usize>| {
+        if let Some(b) = &bar {
+            // Shown only once the run has lasted about a second.
+            if started.elapsed().as_secs_f64() > 1.0 {
+                if let Some(t) = total {
+                    b.set_length(t as u64);
+                }
+                b.set_position(done as u64);
+            }
+        } else if !a.quiet && last_line.elapsed().as_secs() >= 5 {
+            last_line = std::time::Instant::now();
+            match total {
+                Some(t) => eprintln!("musclewrap: {done} of {t} poses ({:.0}%)", 100.0 * done as f64 / t.max(1) as f64),
+                None => eprintln!("musclewrap: {done} poses"),
+            }
+        }
+    };
+    let report = musclewrap::sweep::run(&model, input, &opts, &mut progress)?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let evals = report.poses * report.lines;
+    let c = &report.check;
+    let check = if c.samples == 0 {
+        "off".to_string()
+    } else {
+        format!(
+            "{} samples, max |dL| {:.3e}, median {:.3e} {}, {} near-threshold flips, {} failures",
+            c.samples,
+            c.max_error,
+            c.median_error,
+            model.units.as_str(),
+            c.near_threshold,
+            c.failures
+        )
+    };
+    println!("model        {} ({model_source})", model.name);
+    println!("poses        {}", report.poses);
+    println!("lines        {}", report.lines);
+    println!("evaluations  {evals}");
+    println!("time         {:.3} s", report.seconds);
+    println!("evals/s      {:.3e}", evals as f64 / report.seconds.max(1e-9));
+    println!("adapter      {}", report.adapter);
+    println!("check        {check}");
+    println!("files        {}", a.out.display());
+    for e in &c.examples {
+        eprintln!("musclewrap: check failed: {e}");
+    }
+    Ok(if c.failures == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
 fn info() -> musclewrap::Result<ExitCode> {

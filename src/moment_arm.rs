@@ -149,7 +149,7 @@ pub fn moment_arms(model: &Model, line: &Line, q: &[f64], frames: &[Frame], coor
             }
         }
     }
-    dl.into_iter().map(|d| -d).collect()
+    dl.into_iter().map(|d| 0.0 - d).collect() // never -0.0
 }
 
 /// Central finite-difference moment arms −(L(q + h) − L(q − h)) / 2h, h in radians.

@@ -1,0 +1,196 @@
+//! `musclewrap sweep` end to end: run the binary, read the .npy and CSV files back, compare with
+//! the library; errors a user can act on; nothing half-written.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use musclewrap::eval::evaluate_cpu;
+use musclewrap::model::file;
+use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_musclewrap"))
+}
+
+fn arm_path() -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arm.toml").to_string()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("musclewrap-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A minimal .npy reader for the tests: dtype string, shape, values as f64.
+fn read_npy(path: &Path) -> (String, Vec<usize>, Vec<f64>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00", "{}", path.display());
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    let descr = header.split("'descr': '").nth(1).unwrap().split('\'').next().unwrap().to_string();
+    let shape: Vec<usize> = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap()
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    let data = &bytes[10 + len..];
+    let values: Vec<f64> = match descr.as_str() {
+        "<f8" => data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
+        "<f4" => data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+        "|u1" => data.iter().map(|&b| b as f64).collect(),
+        other => panic!("dtype {other}"),
+    };
+    assert_eq!(values.len(), shape.iter().product::<usize>(), "{}", path.display());
+    (descr, shape, values)
+}
+
+#[test]
+fn a_cpu_sweep_of_a_small_model_writes_files_that_match_the_library() {
+    let out = temp("arm");
+    let status = bin()
+        .args([
+            "sweep",
+            &arm_path(),
+            "--grid",
+            "elbow_flexion=0:140:5",
+            "--device",
+            "cpu",
+            "--check",
+            "50",
+            "--straight",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let m = file::from_str(include_str!("data/arm.toml"), "arm.toml").unwrap();
+    let lines = m.lines();
+    let (descr, shape, lengths) = read_npy(&out.join("lengths.npy"));
+    assert_eq!((descr.as_str(), shape.as_slice()), ("<f8", &[29, lines.len()][..]));
+    let (_, pshape, poses_deg) = read_npy(&out.join("poses.npy"));
+    assert_eq!(pshape, [29, m.coordinates.len()]);
+    let poses: Vec<f64> = poses_deg.iter().map(|d| d.to_radians()).collect();
+    let mut source = PoseSource::Grid(Grid::new(&m, vec![parse_grid_arg(&m, "elbow_flexion=0:140:5").unwrap()]));
+    let mut expect_poses = Vec::new();
+    source.next_chunk(m.coordinates.len(), usize::MAX, &mut expect_poses).unwrap();
+    for (a, b) in poses.iter().zip(&expect_poses) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    let reference = evaluate_cpu(&m, &lines, &expect_poses, 29, &[0]);
+    assert_eq!(lengths, reference.lengths, "CPU lengths are the reference, bit for bit");
+    let (_, sshape, status_codes) = read_npy(&out.join("status.npy"));
+    assert_eq!(sshape, [29, lines.len()]);
+    assert_eq!(status_codes, reference.status.iter().map(|&s| s as f64).collect::<Vec<_>>());
+    let (_, ashape, arms) = read_npy(&out.join("moment_arms.npy"));
+    assert_eq!(ashape, [29, lines.len(), 1]);
+    assert_eq!(arms, reference.moment_arms);
+    // lines.csv: the documented header, one row a line.
+    let csv = std::fs::read_to_string(out.join("lines.csv")).unwrap();
+    let mut rows = csv.lines();
+    assert!(rows.next().unwrap().starts_with("line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body"));
+    assert_eq!(
+        rows.next().unwrap().split(',').take(6).collect::<Vec<_>>(),
+        ["0", "extensor", "0", "cylinder", "humerus", "forearm"]
+    );
+    assert_eq!(csv.lines().count(), 1 + lines.len());
+    // results.csv: long form, one row per (pose, line).
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let header = results.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "pose,elbow_flexion,plane,elevation,axial,muscle,line,length,status,flags,moment_arm_elbow_flexion"
+    );
+    assert_eq!(results.lines().count(), 1 + 29 * lines.len());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["counts"]["evaluations"], 29 * lines.len());
+    assert_eq!(summary["check"]["failures"], 0);
+    assert_eq!(summary["lengths_dtype"], "float64");
+    assert!(out.join("extensor.svg").exists() && out.join("extensor.png").exists());
+    // No partial file is left behind.
+    for f in std::fs::read_dir(&out).unwrap() {
+        let name = f.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.contains("partial"), "{name}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn the_default_sweep_runs_on_the_embedded_model() {
+    let out = temp("default");
+    let o = bin().args(["sweep", "--quiet", "--no-results-csv", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    for key in ["poses", "lines", "evaluations", "evals/s", "adapter", "check", "files"] {
+        assert!(table.lines().any(|l| l.starts_with(key)), "closing table has {key}: {table}");
+    }
+    let (_, shape, lengths) = read_npy(&out.join("lengths.npy"));
+    assert_eq!(shape.len(), 2);
+    assert!(lengths.iter().all(|l| l.is_finite() && *l > 0.0));
+    assert!(!out.join("results.csv").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn poses_from_csv_sweep_the_named_columns() {
+    let out = temp("csvposes");
+    std::fs::create_dir_all(&out).unwrap();
+    let poses = out.join("poses.csv");
+    std::fs::write(&poses, "elbow_flexion,elevation\n10,20\n90,40\n130,60\n").unwrap();
+    let o = bin()
+        .args(["sweep", &arm_path(), "--device", "cpu", "--quiet", "--poses"])
+        .arg(&poses)
+        .arg("--out")
+        .arg(out.join("run"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, shape, _) = read_npy(&out.join("run/moment_arms.npy"));
+    assert_eq!(shape, [3, 5, 2], "moment arms about both named coordinates");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn user_errors_are_clear_and_leave_nothing_behind() {
+    let out = temp("errors");
+    let run = |args: &[&str]| bin().args(args).output().unwrap();
+    let o = run(&["sweep", &arm_path(), "--grid", "elbow=0:10:1", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown coordinate \"elbow\""));
+    assert!(!out.exists(), "nothing written for a bad grid");
+    let o =
+        run(&["sweep", &arm_path(), "--grid", "elbow_flexion=-20:150:10", "--strict", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("outside its range"));
+    let o = run(&[
+        "sweep",
+        &arm_path(),
+        "--grid",
+        "elbow_flexion=-20:150:10",
+        "--quiet",
+        "--device",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "a grid outside the range warns without --strict");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning"));
+    let o = run(&["sweep", &arm_path(), "--poses", "/nonexistent/poses.csv", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/poses.csv"));
+    let o = run(&["sweep", &arm_path(), "--out", "/proc/musclewrap-cannot-write-here"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/proc/musclewrap-cannot-write-here"));
+    let o = run(&["sweep", "/nonexistent/model.toml"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/model.toml"));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -31,6 +31,16 @@ enum Command {
     /// Sweep a model through a range of motion: every line of every muscle at every pose,
     /// lengths, status and moment arms to .npy, tables to CSV, a summary, plots and a check.
     Sweep(SweepArgs),
+    /// Print every line of a model at one pose: its points in the root frame, and each obstacle's
+    /// bounding points in that obstacle's frame, with the path's length and status (JSON Lines).
+    Inspect {
+        /// A model file (TOML), or `k2_shoulder` / `garner_elbow`.
+        #[arg(default_value = "k2_shoulder")]
+        model: String,
+        /// A coordinate's value in degrees (repeat); the others at their defaults.
+        #[arg(long = "set", value_name = "NAME=DEGREES")]
+        set: Vec<String>,
+    },
     /// List the GPU adapters wgpu sees, the one musclewrap would choose and its limits.
     Info,
 }
@@ -100,6 +110,7 @@ fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Eval { file, device } => eval(&file, device),
         Command::Sweep(args) => sweep(args),
+        Command::Inspect { model, set } => inspect(&model, &set),
         Command::Info => info(),
     };
     match outcome {
@@ -236,6 +247,24 @@ fn sweep(a: SweepArgs) -> musclewrap::Result<ExitCode> {
         eprintln!("musclewrap: check failed: {e}");
     }
     Ok(if c.failures == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+fn inspect(model: &str, set: &[String]) -> musclewrap::Result<ExitCode> {
+    let (model, _) = load_model(model)?;
+    let mut q = model.default_pose();
+    for s in set {
+        let bad = |m: &str| musclewrap::Error::Poses { source_name: "--set".into(), message: format!("{s}: {m}") };
+        let (name, value) = s.split_once('=').ok_or_else(|| bad("expected NAME=DEGREES"))?;
+        let c = model.coordinate(name.trim()).ok_or_else(|| bad("unknown coordinate"))?;
+        let v: f64 = value.trim().parse().map_err(|_| bad("not a number"))?;
+        q[c] = v.to_radians();
+    }
+    let mut out = BufWriter::new(std::io::stdout().lock());
+    for value in musclewrap::kinematics::inspect(&model, &q) {
+        writeln!(out, "{value}").map_err(|source| musclewrap::Error::Io { path: "stdout".into(), source })?;
+    }
+    out.flush().map_err(|source| musclewrap::Error::Io { path: "stdout".into(), source })?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn info() -> musclewrap::Result<ExitCode> {

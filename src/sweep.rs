@@ -195,23 +195,16 @@ pub fn run(
     let adapter = evaluator.adapter().map_or("CPU reference (f64)".to_string(), |a| a.to_string());
 
     let write_lines_csv = || -> Result<PathBuf> {
-        let mut csv = String::from(
-            "line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body,device,t_origin,t_insertion,flag\n",
-        );
+        let mut csv = String::from("line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body\n");
         for (i, l) in lines.iter().enumerate() {
             let (o, s) = l.end_bodies();
-            let muscle = &model.muscles[l.muscle];
             csv.push_str(&format!(
-                "{i},{},{},{},{},{},{},{},{},{}\n",
-                csv_field(&muscle.name),
+                "{i},{},{},{},{},{}\n",
+                csv_field(&model.muscles[l.muscle].name),
                 l.index_in_muscle,
                 l.obstacle_set(model),
                 csv_field(&model.bodies[o].name),
                 csv_field(&model.bodies[s].name),
-                if on_gpu[i] { "gpu" } else { "cpu" },
-                l.t_origin,
-                l.t_insertion,
-                csv_field(muscle.flag.as_deref().unwrap_or("")),
             ));
         }
         let path = out.join("lines.csv");
@@ -398,6 +391,9 @@ pub fn run(
         "counts": {"poses": n, "lines": n_lines, "muscles": model.muscles.len(), "evaluations": evaluations},
         "adapter": adapter,
         "device_per_obstacle_set": device_per_set,
+        "line_devices": on_gpu.iter().map(|&g| if g { "gpu" } else { "cpu" }).collect::<Vec<_>>(),
+        "line_t": lines.iter().map(|l| [l.t_origin, l.t_insertion]).collect::<Vec<_>>(),
+        "muscle_flags": model.muscles.iter().filter_map(|m| m.flag.as_ref().map(|f| json!({"muscle": m.name, "flag": f}))).collect::<Vec<_>>(),
         "lengths_dtype": if any_gpu { "float32" } else { "float64" },
         "status_codes": {"0": "straight", "1": "wrapped", "2": "inside"},
         "flag_bits": {"1": "pierces: a straight piece cuts an obstacle", "2": "unwrapped obstacle (ellipsoid, no wrapping yet): evaluated straight", "4": "an iterative solve did not converge", "8": "capped cylinder fall-back path"},

@@ -108,3 +108,28 @@ fn analytic_moment_arms_equal_central_differences_away_from_onset() {
     }
     assert!(compared > 400, "{compared}");
 }
+
+/// The illustrative elbow's triceps long head wraps a double cylinder whose cylinders sit on the
+/// humerus and the forearm: the segment GH carries their relative motion. Analytic against
+/// central differences over the flexion range, away from onset.
+#[test]
+fn a_double_cylinder_on_two_bodies_has_analytic_moment_arms_equal_to_differences() {
+    let m = file::garner_elbow().unwrap();
+    let c = m.coordinate("elbow_flexion").unwrap();
+    let line = m.lines().into_iter().find(|l| m.muscles[l.muscle].name == "triceps_long").unwrap();
+    let mut compared = 0;
+    for k in 0..=140 {
+        let mut q = m.default_pose();
+        q[c] = (k as f64).to_radians();
+        let f = body_frames(&m, &q);
+        let fd = moment_arms_fd(&m, &line, &q, &[c], 1e-6)[0];
+        let fd10 = moment_arms_fd(&m, &line, &q, &[c], 1e-5)[0];
+        if (fd - fd10).abs() > 1e-6 {
+            continue; // onset
+        }
+        let a = moment_arms(&m, &line, &q, &f, &[c])[0];
+        assert!((a - fd).abs() < 1e-7, "{k}°: analytic {a} vs fd {fd}");
+        compared += 1;
+    }
+    assert!(compared > 120, "{compared}");
+}

@@ -95,7 +95,7 @@ fn a_cpu_sweep_of_a_small_model_writes_files_that_match_the_library() {
     // lines.csv: the documented header, one row a line.
     let csv = std::fs::read_to_string(out.join("lines.csv")).unwrap();
     let mut rows = csv.lines();
-    assert!(rows.next().unwrap().starts_with("line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body"));
+    assert_eq!(rows.next().unwrap(), "line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body");
     assert_eq!(
         rows.next().unwrap().split(',').take(6).collect::<Vec<_>>(),
         ["0", "extensor", "0", "cylinder", "humerus", "forearm"]
@@ -193,4 +193,24 @@ fn user_errors_are_clear_and_leave_nothing_behind() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/model.toml"));
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn inspect_prints_bounding_points_in_the_obstacle_frame() {
+    let o = bin().args(["inspect", &arm_path(), "--set", "elbow_flexion=90"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let first: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).lines().next().unwrap()).unwrap();
+    assert_eq!(first["muscle"], "extensor");
+    let ob = &first["obstacles"][0];
+    assert_eq!(ob["obstacle"], "elbow");
+    let v = |k: &str| -> Vec<f64> { ob[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    // By hand: P = (−0.03, −0.1, 0) − (0, −0.3, 0); S = the insertion (−0.025, −0.33, 0), 0.03
+    // below and 0.025 behind the elbow centre, turned 90° about +z: (0.03, −0.025, 0).
+    for (a, b) in v("p").iter().zip([-0.03, 0.2, 0.0]).chain(v("s").iter().zip([0.03, -0.025, 0.0])) {
+        assert!((a - b).abs() < 1e-12, "{ob}");
+    }
+    let bad = bin().args(["inspect", &arm_path(), "--set", "elbow=90"]).output().unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("elbow=90: unknown coordinate"));
 }

@@ -133,28 +133,39 @@ pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize
     batch
 }
 
-/// Evaluates the lines `which` on the CPU reference into `batch`.
+/// Evaluates the lines `which` on the CPU reference into `batch`, poses in parallel on the
+/// current rayon pool (all cores by default; the bench runs it in a one-thread pool too).
 fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], moments: &[usize], batch: &mut Batch) {
-    if which.is_empty() {
+    use rayon::prelude::*;
+    if which.is_empty() || batch.n_poses == 0 {
         return;
     }
     let n = model.coordinates.len();
-    let m = moments.len();
-    for k in 0..batch.n_poses {
-        let q = &poses[k * n..(k + 1) * n];
-        let frames = body_frames(model, q);
-        for &l in which {
-            let r = evaluate_line(model, &lines[l], q, &frames);
-            let i = k * batch.n_lines + l;
-            batch.lengths[i] = r.length;
-            batch.status[i] = status_code(r.status);
-            batch.flags[i] = r.flags;
-            if m > 0 {
-                let arms = moment_arms(model, &lines[l], q, &frames, moments);
-                batch.moment_arms[i * m..(i + 1) * m].copy_from_slice(&arms);
+    let (n_lines, m) = (batch.n_lines, moments.len());
+    let arms_per_pose = (n_lines * m).max(1);
+    let mut empty = vec![0.0; batch.n_poses];
+    let arms: &mut [f64] = if m > 0 { &mut batch.moment_arms } else { &mut empty };
+    batch
+        .lengths
+        .par_chunks_mut(n_lines)
+        .zip(batch.status.par_chunks_mut(n_lines))
+        .zip(batch.flags.par_chunks_mut(n_lines))
+        .zip(arms.par_chunks_mut(arms_per_pose))
+        .enumerate()
+        .for_each(|(k, (((lengths, status), flags), arms))| {
+            let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
+            let frames = body_frames(model, q);
+            for &l in which {
+                let r = evaluate_line(model, &lines[l], q, &frames);
+                lengths[l] = r.length;
+                status[l] = status_code(r.status);
+                flags[l] = r.flags;
+                if m > 0 {
+                    let a = moment_arms(model, &lines[l], q, &frames, moments);
+                    arms[l * m..(l + 1) * m].copy_from_slice(&a);
+                }
             }
-        }
-    }
+        });
 }
 
 /// Where [`Evaluator`] runs.

@@ -17,6 +17,7 @@
 //! # Ok::<(), musclewrap::Error>(())
 //! ```
 
+pub mod bench;
 pub mod error;
 pub mod eval;
 pub mod frame;

@@ -41,6 +41,22 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=DEGREES")]
         set: Vec<String>,
     },
+    /// Time the same work on the CPU (1 thread, all threads) and the GPU: lines of each obstacle
+    /// set and a whole-model sweep; prints a table and writes bench.json.
+    Bench {
+        /// Evaluations per repetition (the double and capped cylinders take a tenth).
+        #[arg(long, default_value_t = 1_000_000)]
+        evals: usize,
+        /// The whole-model workload: a model file or `k2_shoulder` / `garner_elbow`.
+        #[arg(long, default_value = "k2_shoulder")]
+        model: String,
+        /// Where bench.json goes.
+        #[arg(long, default_value = ".")]
+        out: std::path::PathBuf,
+        /// Timed repetitions per path (after one warm-up).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+    },
     /// List the GPU adapters wgpu sees, the one musclewrap would choose and its limits.
     Info,
 }
@@ -82,8 +98,8 @@ struct SweepArgs {
     /// A grid outside a coordinate's range is an error rather than a warning.
     #[arg(long)]
     strict: bool,
-    /// Poses per chunk (the GPU may take fewer).
-    #[arg(long, default_value_t = 65_536)]
+    /// Poses per chunk (the GPU may take fewer): memory grows with it, speed barely.
+    #[arg(long, default_value_t = 16_384)]
     chunk: usize,
 }
 
@@ -111,6 +127,7 @@ fn main() -> ExitCode {
         Command::Eval { file, device } => eval(&file, device),
         Command::Sweep(args) => sweep(args),
         Command::Inspect { model, set } => inspect(&model, &set),
+        Command::Bench { evals, model, out, reps } => bench(evals, &model, &out, reps),
         Command::Info => info(),
     };
     match outcome {
@@ -264,6 +281,26 @@ fn inspect(model: &str, set: &[String]) -> musclewrap::Result<ExitCode> {
         writeln!(out, "{value}").map_err(|source| musclewrap::Error::Io { path: "stdout".into(), source })?;
     }
     out.flush().map_err(|source| musclewrap::Error::Io { path: "stdout".into(), source })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench(evals: usize, model: &str, out: &std::path::Path, reps: usize) -> musclewrap::Result<ExitCode> {
+    let (m, _) = load_model(model)?;
+    musclewrap::sweep::check_writable(out)?;
+    let name = std::path::Path::new(model).file_stem().map_or(model.to_string(), |s| s.to_string_lossy().to_string());
+    let (rows, adapter) = musclewrap::bench::run(evals, reps.max(1), &m, &name, |r| {
+        eprintln!("musclewrap: {} on {}: {:.1} ns/eval", r.workload, r.path, r.ns_per_eval());
+    })?;
+    println!("adapter: {}", adapter.as_deref().unwrap_or("none (GPU rows omitted)"));
+    println!("cpu threads: {}", rayon::current_num_threads());
+    print!("{}", musclewrap::bench::table(&rows));
+    if let Some(p) = musclewrap::bench::peak_memory() {
+        println!("peak memory: {:.1} MiB", p as f64 / 1048576.0);
+    }
+    let json = musclewrap::bench::json(&rows, adapter.as_deref(), reps);
+    let path = out.join("bench.json");
+    musclewrap::io::npy::write_atomic(&path, serde_json::to_string_pretty(&json).expect("JSON").as_bytes())?;
+    println!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 

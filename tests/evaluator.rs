@@ -96,3 +96,27 @@ fn a_chunked_cpu_run_equals_one_batch() {
     let whole = evaluate_cpu(&m, &m.lines(), &poses, poses.len() / m.coordinates.len(), &moments);
     assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));
 }
+
+/// Without moment arms the batch kernel runs too (its moment buffers are then empty).
+#[test]
+fn the_gpu_runs_without_moment_arms() {
+    if common::gpu_or_skip("the_gpu_runs_without_moment_arms").is_none() {
+        return;
+    }
+    let m = file::from_str(ARM, "arm.toml").unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Gpu, 16, &[]).unwrap();
+    let mut source = PoseSource::Grid(Grid::new(&m, vec![parse_grid_arg(&m, "elbow_flexion=0:140:1").unwrap()]));
+    let mut lengths = Vec::new();
+    let mut poses = Vec::new();
+    ev.run(&mut source, 16, |c| {
+        assert!(c.batch.moment_arms.is_empty());
+        lengths.extend(c.batch.lengths);
+        poses.extend_from_slice(c.poses);
+        Ok(())
+    })
+    .unwrap();
+    let reference = evaluate_cpu(&m, &m.lines(), &poses, 141, &[]);
+    for (a, b) in lengths.iter().zip(&reference.lengths) {
+        assert!((a - b).abs() <= (1e-5 * b).max(1e-6 * 0.4), "{a} vs {b}");
+    }
+}

@@ -157,7 +157,8 @@ impl BatchRunner {
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: size.max(16),
+                // Never below the largest element (64-byte frames): an empty binding is invalid.
+                size: size.max(64),
                 usage,
                 mapped_at_creation: false,
             })
@@ -217,7 +218,11 @@ impl BatchRunner {
                 in_flight: None,
             }
         };
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let slots = [make_slot(0), make_slot(1)];
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("setting up the batch buffers: {e}")));
+        }
         Ok(BatchRunner {
             pipeline,
             slots,

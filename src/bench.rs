@@ -1,0 +1,219 @@
+//! `musclewrap bench`: the same work on each path in turn, in one process, several repetitions,
+//! medians: the CPU reference on one thread, on all threads, and the GPU batch path (end to end:
+//! body frames computed on the CPU, uploaded, lengths read back). Workloads: lines of one kind
+//! each (straight, sphere, cylinder, double cylinder, capped cylinder) on a synthetic hinge, and
+//! a sweep of a whole model (the K2 shoulder by default).
+
+use std::time::Instant;
+
+use serde_json::json;
+
+use crate::error::{Error, Result};
+use crate::eval::{DeviceChoice, Evaluator};
+use crate::model::{file, Model};
+use crate::poses::{Grid, PoseSource};
+
+/// One measured row of the table.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// Workload name.
+    pub workload: String,
+    /// `cpu-1-thread`, `cpu-N-threads` or `gpu`.
+    pub path: String,
+    /// Evaluations per repetition.
+    pub evals: usize,
+    /// Median wall time of one repetition, seconds.
+    pub median_seconds: f64,
+    /// Every repetition's time, seconds.
+    pub seconds: Vec<f64>,
+}
+
+impl Row {
+    /// Evaluations per second at the median.
+    pub fn evals_per_second(&self) -> f64 {
+        self.evals as f64 / self.median_seconds
+    }
+    /// Nanoseconds per evaluation at the median.
+    pub fn ns_per_eval(&self) -> f64 {
+        1e9 * self.median_seconds / self.evals as f64
+    }
+}
+
+/// A synthetic hinge model whose `n` lines all wrap (or not) over one kind of obstacle set:
+/// `straight`, `sphere`, `cylinder`, `double_cylinder` or `capped_cylinder`. Attachments are
+/// spread deterministically around the joint so that a good share of poses wrap.
+pub fn synthetic_model(kind: &str, n: usize) -> Result<Model> {
+    let obstacle = match kind {
+        "straight" => String::new(),
+        "sphere" => "[[obstacle]]\nname = \"o\"\nbody = \"upper\"\ntype = \"sphere\"\nradius = 0.02\n".to_string(),
+        "cylinder" => "[[obstacle]]\nname = \"o\"\nbody = \"upper\"\ntype = \"cylinder\"\nradius = 0.02\n".to_string(),
+        "double_cylinder" => "[[obstacle]]\nname = \"o\"\ntype = \"double_cylinder\"\nu = { body = \"upper\", radius = 0.015, frame = { origin = [0.0, 0.03, 0.0] } }\nv = { body = \"lower\", radius = 0.015, frame = { origin = [0.0, -0.03, 0.0] } }\n".to_string(),
+        "capped_cylinder" => "[[obstacle]]\nname = \"o\"\nbody = \"upper\"\ntype = \"capped_cylinder\"\nradius = 0.02\nframe = { origin = [0.0, 0.0, 0.0], x = [1.0, 0.0, 0.0], z = [0.0, 0.0, 1.0] }\n".to_string(),
+        other => return Err(Error::invalid("workload", other, "expected straight, sphere, cylinder, double_cylinder or capped_cylinder")),
+    };
+    let path = if kind == "straight" { "" } else { "path = [ { obstacle = \"o\" } ]\n" };
+    let mut text = format!(
+        "[model]\nname = \"bench {kind}\"\nunits = \"m\"\n[[body]]\nname = \"upper\"\n[[body]]\nname = \"lower\"\nparent = \"upper\"\njoint = {{ type = \"hinge\", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }}\ncoordinates = [ {{ name = \"q\", default = 0.0, min = -180.0, max = 180.0 }} ]\n{obstacle}"
+    );
+    for k in 0..n {
+        let t = k as f64 / n as f64;
+        let (a, b) = (std::f64::consts::TAU * t, 1.0 + 2.0 * t);
+        let o = [0.05 * (b).cos(), 0.08 + 0.02 * a.sin(), -0.03 + 0.02 * a.cos()];
+        let i = [0.04 * (a).cos(), -0.09 - 0.01 * b.sin(), 0.03 - 0.02 * a.sin()];
+        text.push_str(&format!(
+            "[[muscle]]\nname = \"m{k}\"\norigin = {{ body = \"upper\", point = [{}, {}, {}] }}\ninsertion = {{ body = \"lower\", point = [{}, {}, {}] }}\n{path}",
+            o[0], o[1], o[2], i[0], i[1], i[2]
+        ));
+    }
+    file::from_str(&text, &format!("<synthetic {kind}>"))
+}
+
+/// Times `reps` runs of `evals` evaluations of every line of `model` over a grid of its first
+/// swept coordinate (the model's `[sweep]`, or its first coordinate over its range).
+fn time_path(
+    model: &Model,
+    evals: usize,
+    reps: usize,
+    device: DeviceChoice,
+    threads: Option<usize>,
+) -> Result<Vec<f64>> {
+    let lines = model.lines();
+    let n_poses = (evals / lines.len().max(1)).max(1);
+    let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
+    let c = &model.coordinates[coordinate];
+    let lo = model.sweep.first().and_then(|a| a.values.first().copied()).unwrap_or(c.min);
+    let hi = model.sweep.first().and_then(|a| a.values.last().copied()).unwrap_or(c.max);
+    let axis = crate::model::GridAxis {
+        coordinate,
+        values: (0..n_poses).map(|k| lo + (hi - lo) * k as f64 / (n_poses.max(2) - 1) as f64).collect(),
+    };
+    let mut ev = Evaluator::new(model, lines, device, 1 << 16, &[])?;
+    let pool = match threads {
+        Some(t) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| Error::invalid("threads", t, e.to_string()))?,
+        ),
+        None => None,
+    };
+    let mut once = || -> Result<f64> {
+        let mut source = PoseSource::Grid(Grid::new(model, vec![axis.clone()]));
+        let start = Instant::now();
+        let mut sum = 0.0;
+        ev.run(&mut source, 1 << 16, |chunk| {
+            sum += chunk.batch.lengths.iter().sum::<f64>();
+            Ok(())
+        })?;
+        std::hint::black_box(sum);
+        Ok(start.elapsed().as_secs_f64())
+    };
+    // One warm-up (pipeline compilation, caches), then the timed repetitions.
+    let mut run = || -> Result<Vec<f64>> {
+        once()?;
+        (0..reps).map(|_| once()).collect()
+    };
+    match pool {
+        Some(p) => p.install(run),
+        None => run(),
+    }
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[s.len() / 2]
+}
+
+/// Peak resident memory of this process so far, bytes (Linux; `None` elsewhere).
+pub fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Runs every workload on every path. `evals` per repetition (the iterative sets take a tenth:
+/// they are 10-100 times slower per evaluation); `model` is the whole-model workload.
+pub fn run(
+    evals: usize,
+    reps: usize,
+    model: &Model,
+    model_name: &str,
+    mut log: impl FnMut(&Row),
+) -> Result<(Vec<Row>, Option<String>)> {
+    let threads = rayon::current_num_threads();
+    let gpu = crate::gpu::GpuContext::from_env()?;
+    let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
+    drop(gpu);
+    let mut rows = Vec::new();
+    let mut workloads: Vec<(String, Model, usize)> = Vec::new();
+    for kind in ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"] {
+        let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
+        workloads.push((kind.to_string(), synthetic_model(kind, 64)?, n));
+    }
+    workloads.push((format!("{model_name} sweep"), model.clone(), evals));
+    for (name, m, n) in &workloads {
+        let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
+            ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
+            (format!("cpu-{threads}-threads"), DeviceChoice::Cpu, None),
+        ];
+        if adapter.is_some() {
+            paths.push(("gpu".into(), DeviceChoice::Gpu, None));
+        }
+        for (path, device, t) in paths {
+            let seconds = time_path(m, *n, reps, device, t)?;
+            let lines = m.lines().len();
+            let row = Row {
+                workload: name.clone(),
+                path,
+                evals: (n / lines).max(1) * lines,
+                median_seconds: median(&seconds),
+                seconds,
+            };
+            log(&row);
+            rows.push(row);
+        }
+    }
+    Ok((rows, adapter))
+}
+
+/// The table: evaluations/s, ns/evaluation and the ratio of each path to CPU 1 thread.
+pub fn table(rows: &[Row]) -> String {
+    let mut out = format!(
+        "{:<22} {:<16} {:>12} {:>14} {:>12} {:>10}\n",
+        "workload", "path", "evals", "evals/s", "ns/eval", "vs 1 thread"
+    );
+    for r in rows {
+        let base = rows
+            .iter()
+            .find(|b| b.workload == r.workload && b.path == "cpu-1-thread")
+            .map_or(f64::NAN, |b| b.median_seconds / b.evals as f64);
+        out.push_str(&format!(
+            "{:<22} {:<16} {:>12} {:>14.3e} {:>12.1} {:>9.2}x\n",
+            r.workload,
+            r.path,
+            r.evals,
+            r.evals_per_second(),
+            r.ns_per_eval(),
+            base / (r.median_seconds / r.evals as f64)
+        ));
+    }
+    out
+}
+
+/// `bench.json`.
+pub fn json(rows: &[Row], adapter: Option<&str>, reps: usize) -> serde_json::Value {
+    json!({
+        "adapter": adapter,
+        "cpu_threads": rayon::current_num_threads(),
+        "repetitions": reps,
+        "statistic": "median of the repetitions after one warm-up run",
+        "peak_memory_bytes": peak_memory(),
+        "rows": rows.iter().map(|r| json!({
+            "workload": r.workload, "path": r.path, "evals": r.evals,
+            "median_seconds": r.median_seconds, "seconds": r.seconds,
+            "evals_per_second": r.evals_per_second(), "ns_per_eval": r.ns_per_eval(),
+        })).collect::<Vec<_>>(),
+    })
+}

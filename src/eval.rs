@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::{AdapterSummary, GpuContext};
-use crate::kinematics::{body_frames, line_pieces, Piece, PlacedObstacle};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
 use crate::model::{Line, Model};
 use crate::moment_arm::{coordinate_motions, moment_arms};
 use crate::poses::PoseSource;
@@ -59,34 +59,38 @@ pub struct LineResult {
 
 /// The f64 reference: line `line` at pose `q` (radians), given the body frames at that pose.
 pub fn evaluate_line(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> LineResult {
+    evaluate_line_placed(line, q, frames, &place_obstacles(model, frames))
+}
+
+/// [`evaluate_line`] with the pose's obstacles already placed ([`place_obstacles`]), as batch
+/// evaluation calls it once per pose for all lines.
+pub fn evaluate_line_placed(line: &Line, q: &[f64], frames: &[Frame], placed: &[PlacedObstacle]) -> LineResult {
     let mut r = LineResult { length: 0.0, status: Status::Straight, flags: 0 };
-    for piece in line_pieces(model, line, q, frames) {
-        match piece {
-            Piece::Straight(a, b) => r.length += (b.x - a.x).norm(),
-            Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p, s, .. } => {
-                r.length += (s.x - p.x).norm();
-                r.flags |= flags::UNWRAPPED_OBSTACLE;
+    visit_pieces(line, q, frames, placed, |piece| match piece {
+        Piece::Straight(a, b) => r.length += (b.x - a.x).norm(),
+        Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p, s, .. } => {
+            r.length += (s.x - p.x).norm();
+            r.flags |= flags::UNWRAPPED_OBSTACLE;
+        }
+        Piece::Wrap { placed: PlacedObstacle::Set(set), p, s, .. } => {
+            let w = set.wrap_finite(&p.x, &s.x);
+            r.length += w.length;
+            r.status = match (r.status, w.status) {
+                (Status::Inside, _) | (_, Status::Inside) => Status::Inside,
+                (Status::Wrapped, _) | (_, Status::Wrapped) => Status::Wrapped,
+                _ => Status::Straight,
+            };
+            if w.pierces {
+                r.flags |= flags::PIERCES;
             }
-            Piece::Wrap { placed: PlacedObstacle::Set(set), p, s, .. } => {
-                let w = set.wrap_finite(&p.x, &s.x);
-                r.length += w.length;
-                r.status = match (r.status, w.status) {
-                    (Status::Inside, _) | (_, Status::Inside) => Status::Inside,
-                    (Status::Wrapped, _) | (_, Status::Wrapped) => Status::Wrapped,
-                    _ => Status::Straight,
-                };
-                if w.pierces {
-                    r.flags |= flags::PIERCES;
-                }
-                if w.solve.is_some_and(|s| !s.converged) {
-                    r.flags |= flags::NOT_CONVERGED;
-                }
-                if w.fallback {
-                    r.flags |= flags::FALLBACK;
-                }
+            if w.solve.is_some_and(|s| !s.converged) {
+                r.flags |= flags::NOT_CONVERGED;
+            }
+            if w.fallback {
+                r.flags |= flags::FALLBACK;
             }
         }
-    }
+    });
     r
 }
 
@@ -155,8 +159,9 @@ fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], momen
         .for_each(|(k, (((lengths, status), flags), arms))| {
             let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
             let frames = body_frames(model, q);
+            let placed = place_obstacles(model, &frames);
             for &l in which {
-                let r = evaluate_line(model, &lines[l], q, &frames);
+                let r = evaluate_line_placed(&lines[l], q, &frames, &placed);
                 lengths[l] = r.length;
                 status[l] = status_code(r.status);
                 flags[l] = r.flags;

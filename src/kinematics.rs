@@ -119,7 +119,21 @@ pub enum Piece {
 /// The line's pieces at pose `q` with body frames `frames`: its active points in the root frame,
 /// joined by straight segments, with each obstacle between the points around it.
 pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> Vec<Piece> {
+    let placed = place_obstacles(model, frames);
     let mut pieces = Vec::new();
+    visit_pieces(line, q, frames, &placed, |p| pieces.push(p));
+    pieces
+}
+
+/// Every obstacle of `model` in the root frame, given the body frames at a pose.
+pub fn place_obstacles(model: &Model, frames: &[Frame]) -> Vec<PlacedObstacle> {
+    (0..model.obstacles.len()).map(|o| place_obstacle(model, o, frames)).collect()
+}
+
+/// Calls `f` with each piece of `line` at pose `q`, in order, with the obstacles already placed
+/// for this pose (`placed`, from [`place_obstacles`]); the allocation-free form of
+/// [`line_pieces`] that batch evaluation uses.
+pub fn visit_pieces(line: &Line, q: &[f64], frames: &[Frame], placed: &[PlacedObstacle], mut f: impl FnMut(Piece)) {
     let mut last: Option<Anchor> = None;
     let mut pending: Option<usize> = None;
     for e in &line.elements {
@@ -128,10 +142,8 @@ pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> V
             LineElement::Point(p) if p.active(q) => {
                 let here = Anchor { x: frames[p.body].to_parent(&p.point), body: p.body };
                 if let Some(prev) = last {
-                    pieces.push(match pending.take() {
-                        Some(obstacle) => {
-                            Piece::Wrap { obstacle, placed: place_obstacle(model, obstacle, frames), p: prev, s: here }
-                        }
+                    f(match pending.take() {
+                        Some(obstacle) => Piece::Wrap { obstacle, placed: placed[obstacle].clone(), p: prev, s: here },
                         None => Piece::Straight(prev, here),
                     });
                 }
@@ -140,7 +152,6 @@ pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> V
             LineElement::Point(_) => {}
         }
     }
-    pieces
 }
 
 /// The bounding points of every obstacle of `line` at pose `q`, each in its obstacle's frame

@@ -311,6 +311,43 @@ impl BatchRunner {
         Ok(())
     }
 
+    /// Benchmarks the kernel alone: uploads one chunk (`frames`, `motions` as for
+    /// [`BatchRunner::start`]) once, then runs `repeats` dispatches on it with no transfer in
+    /// between and waits for them; returns seconds per dispatch. Nothing may be in flight.
+    pub fn time_dispatch(
+        &mut self,
+        ctx: &GpuContext,
+        frames: &[Frame],
+        motions: &[Vec<CoordinateMotion>],
+        repeats: usize,
+    ) -> Result<f64> {
+        self.start(ctx, frames, motions)?;
+        self.finish(ctx)?;
+        let slot = &self.slots[1 - self.next_slot];
+        let n_poses = frames.len() / self.n_bodies.max(1);
+        let (x, y) = ctx.dispatch_size(n_poses * self.n_lines);
+        let begin = std::time::Instant::now();
+        let mut last = None;
+        for _ in 0..repeats.max(1) {
+            let mut encoder =
+                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("dispatch only") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("dispatch only"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &slot.bind, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            last = Some(ctx.queue.submit([encoder.finish()]));
+        }
+        ctx.device
+            .poll(wgpu::PollType::Wait { submission_index: last, timeout: None })
+            .map_err(|e| Error::Gpu(format!("waiting for dispatches: {e}")))?;
+        Ok(begin.elapsed().as_secs_f64() / repeats.max(1) as f64)
+    }
+
     /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
     pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
         // The oldest chunk is in the slot after the one the next start will use.

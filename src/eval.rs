@@ -248,7 +248,16 @@ impl<'m> Evaluator<'m> {
                 None => on_cpu.push(i),
             }
         }
-        let runner = BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments)?;
+        let runner = match BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments) {
+            Ok(r) => r,
+            // Auto falls back to the CPU when the GPU cannot take the model.
+            Err(e) if choice == DeviceChoice::Auto => {
+                eprintln!("musclewrap: the GPU cannot take this model ({e}); evaluating on the CPU");
+                let on_cpu = (0..lines.len()).collect();
+                return Ok(Evaluator { model, lines, gpu: None, on_cpu, moments });
+            }
+            Err(e) => return Err(e),
+        };
         Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), on_cpu, moments })
     }
 

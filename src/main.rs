@@ -167,6 +167,8 @@ fn sweep(a: SweepArgs) -> musclewrap::Result<ExitCode> {
                 .iter()
                 .map(|g| musclewrap::poses::parse_grid_arg(&model, g))
                 .collect::<musclewrap::Result<Vec<_>>>()?;
+            musclewrap::model::file::check_grid(&model, &axes)
+                .map_err(|m| musclewrap::Error::Poses { source_name: "--grid".into(), message: m })?;
             for w in musclewrap::poses::out_of_range(&model, &axes) {
                 if a.strict {
                     return Err(musclewrap::Error::Poses {
@@ -273,7 +275,8 @@ fn inspect(model: &str, set: &[String]) -> musclewrap::Result<ExitCode> {
         let bad = |m: &str| musclewrap::Error::Poses { source_name: "--set".into(), message: format!("{s}: {m}") };
         let (name, value) = s.split_once('=').ok_or_else(|| bad("expected NAME=DEGREES"))?;
         let c = model.coordinate(name.trim()).ok_or_else(|| bad("unknown coordinate"))?;
-        let v: f64 = value.trim().parse().map_err(|_| bad("not a number"))?;
+        let v: f64 =
+            value.trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| bad("not a finite number"))?;
         q[c] = v.to_radians();
     }
     let mut out = BufWriter::new(std::io::stdout().lock());

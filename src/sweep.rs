@@ -165,12 +165,11 @@ pub fn run(
     let t_setup = Instant::now();
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.display().to_string(), source })?;
-    // An earlier run's summary must not stand beside this run's files.
+    // An earlier run's files must not stand beside this run's: the summary first (so that an
+    // interrupted clean-up never leaves a summary over foreign files), then everything it
+    // listed, the fixed names and any partial file.
     let summary_path = out.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path)
-            .map_err(|source| Error::Io { path: summary_path.display().to_string(), source })?;
-    }
+    remove_previous_run(out, &summary_path)?;
     let (mut source, swept, grid_axes) = match input {
         PoseInput::Grid(axes) => {
             let swept: Vec<usize> = axes.iter().map(|a| a.coordinate).collect();
@@ -228,6 +227,7 @@ pub fn run(
     let mut poses_npy = NpyWriter::create::<f64>(&out.join("poses.npy"), &[n_c])?;
     let results_path = out.join("results.csv");
     let results_partial = out.join("results.csv.partial");
+    let _results_guard = PartialGuard(results_partial.clone());
     let mut results = if opts.results_csv {
         let f = std::fs::File::create(&results_partial)
             .map_err(|source| Error::Io { path: results_partial.display().to_string(), source })?;
@@ -238,7 +238,7 @@ pub fn run(
         }
         header.push_str(",muscle,line,length,status,flags");
         for &c in &swept {
-            header.push_str(&format!(",moment_arm_{}", csv_field(&model.coordinates[c].name)));
+            header.push_str(&format!(",{}", csv_field(&format!("moment_arm_{}", model.coordinates[c].name))));
         }
         writeln!(w, "{header}").map_err(|source| Error::Io { path: results_partial.display().to_string(), source })?;
         Some(w)
@@ -266,19 +266,19 @@ pub fn run(
     let n = evaluator.run(&mut source, opts.chunk_poses, |chunk| {
         let b = &chunk.batch;
         if any_gpu {
-            lengths_npy.write(&b.lengths.iter().map(|&v| v as f32).collect::<Vec<f32>>())?;
-            arms_npy.write(&b.moment_arms.iter().map(|&v| v as f32).collect::<Vec<f32>>())?;
+            lengths_npy.write(&b.lengths.iter().map(|&v| v as f32).collect::<Vec<f32>>(), b.n_poses)?;
+            arms_npy.write(&b.moment_arms.iter().map(|&v| v as f32).collect::<Vec<f32>>(), b.n_poses)?;
         } else {
-            lengths_npy.write(&b.lengths)?;
-            arms_npy.write(&b.moment_arms)?;
+            lengths_npy.write(&b.lengths, b.n_poses)?;
+            arms_npy.write(&b.moment_arms, b.n_poses)?;
         }
-        status_npy.write(&b.status)?;
-        flags_npy.write(&b.flags)?;
-        poses_npy.write(&chunk.poses.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())?;
+        status_npy.write(&b.status, b.n_poses)?;
+        flags_npy.write(&b.flags, b.n_poses)?;
+        poses_npy.write(&chunk.poses.iter().map(|&v| degrees(v)).collect::<Vec<f64>>(), b.n_poses)?;
         for k in 0..b.n_poses {
             let q = &chunk.poses[k * n_c..(k + 1) * n_c];
             if let Some(w) = results.as_mut() {
-                let coords: String = q.iter().map(|v| format!(",{}", v.to_degrees())).collect();
+                let coords: String = q.iter().map(|&v| format!(",{}", degrees(v))).collect();
                 for (l, line) in lines.iter().enumerate() {
                     let i = k * n_lines + l;
                     let arms: String = b.moment_arms[i * n_m..(i + 1) * n_m].iter().map(|a| format!(",{a}")).collect();
@@ -310,7 +310,7 @@ pub fn run(
                 }
             }
             if let Some(c) = curves.as_mut() {
-                c.x.push(q[swept[0]].to_degrees());
+                c.x.push(degrees(q[swept[0]]));
                 c.lengths.extend_from_slice(&b.lengths[k * n_lines..(k + 1) * n_lines]);
                 c.status.extend_from_slice(&b.status[k * n_lines..(k + 1) * n_lines]);
                 c.arms.extend((0..n_lines).map(|l| b.moment_arms[(k * n_lines + l) * n_m]));
@@ -328,6 +328,12 @@ pub fn run(
         Ok(())
     })?;
     let eval_seconds = t_eval.elapsed().as_secs_f64();
+    if n == 0 {
+        return Err(Error::Poses {
+            source_name: opts.model_source.clone(),
+            message: "no poses to evaluate (an empty pose file or grid)".into(),
+        });
+    }
 
     // The check.
     let t_check = Instant::now();
@@ -338,8 +344,10 @@ pub fn run(
     // Plots.
     let t_plot = Instant::now();
     let mut files = Vec::new();
-    let mut plot_note = if opts.plots && !plotting {
-        Some(format!("no plots: they are drawn for 1-D sweeps of at most {MAX_PLOTTED_POSES} poses"))
+    let mut plot_note = if !opts.plots {
+        Some("skipped (--no-plots)".to_string())
+    } else if !plotting {
+        Some(format!("no plots: they are drawn for 1-D grid sweeps of at most {MAX_PLOTTED_POSES} poses"))
     } else {
         None
     };
@@ -415,6 +423,55 @@ pub fn run(
     write_atomic(&summary_path, text.as_bytes())?;
     files.push(summary_path);
     Ok(SweepReport { poses: n, lines: n_lines, seconds: eval_seconds, adapter, check, files, summary })
+}
+
+/// Radians to degrees, rounded to 1e-9 degree so that a grid's 120 comes back as 120.
+fn degrees(v: f64) -> f64 {
+    (v.to_degrees() * 1e9).round() / 1e9
+}
+
+/// The fixed output names of a sweep.
+const OUTPUTS: [&str; 7] =
+    ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy", "lines.csv", "results.csv"];
+
+fn remove_previous_run(out: &Path, summary_path: &Path) -> Result<()> {
+    let rm = |p: &Path| -> Result<()> {
+        match std::fs::remove_file(p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(Error::Io { path: p.display().to_string(), source: e })
+            }
+            _ => Ok(()),
+        }
+    };
+    let listed: Vec<String> = std::fs::read_to_string(summary_path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["files"].as_array().map(|a| a.iter().filter_map(|f| f.as_str().map(String::from)).collect()))
+        .unwrap_or_default();
+    rm(summary_path)?;
+    for name in listed.iter().map(String::as_str).chain(OUTPUTS) {
+        // Only plain names inside the output folder.
+        if !name.contains('/') && !name.contains('\\') && name != ".." {
+            rm(&out.join(name))?;
+        }
+    }
+    if let Ok(entries) = std::fs::read_dir(out) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().contains(".partial") {
+                rm(&e.path())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Removes `results.csv.partial` unless the run finished and renamed it.
+struct PartialGuard(PathBuf);
+
+impl Drop for PartialGuard {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
 
 fn csv_field(s: &str) -> String {

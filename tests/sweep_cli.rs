@@ -214,3 +214,68 @@ fn inspect_prints_bounding_points_in_the_obstacle_frame() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("elbow=90: unknown coordinate"));
 }
+
+#[test]
+fn a_new_run_never_leaves_an_earlier_runs_files_beside_its_own() {
+    let out = temp("stale");
+    let run = |args: &[&str]| {
+        bin()
+            .args(["sweep", &arm_path(), "--device", "cpu", "--quiet"])
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&["--grid", "elbow_flexion=0:25:5"]).status.success());
+    assert!(out.join("results.csv").exists() && out.join("extensor.png").exists());
+    // A second run without the table and plots: the first run's table and plots must go.
+    assert!(run(&["--grid", "elbow_flexion=50:52:1", "--no-results-csv", "--no-plots"]).status.success());
+    assert!(!out.join("results.csv").exists(), "stale results.csv");
+    assert!(!out.join("extensor.png").exists(), "stale plot");
+    let (_, shape, _) = read_npy(&out.join("poses.npy"));
+    assert_eq!(shape[0], 3);
+    // A run that fails part-way leaves no complete-looking file at all.
+    let bad = out.join("bad.csv");
+    std::fs::write(&bad, "elbow_flexion\n10\n20\nabc\n").unwrap();
+    let o = bin()
+        .args(["sweep", &arm_path(), "--device", "cpu", "--quiet", "--poses"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let left: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    assert_eq!(left, ["bad.csv"], "only the input is left");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn grids_and_pose_files_that_give_no_sensible_batch_are_errors() {
+    let out = temp("badgrids");
+    let run = |args: &[&str]| {
+        bin()
+            .args(["sweep", &arm_path(), "--device", "cpu", "--quiet"])
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let err = |o: std::process::Output| {
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    assert!(err(run(&["--grid", "elbow_flexion=0:10:1e-11"])).contains("at most"));
+    assert!(err(run(&["--grid", "elbow_flexion=0:2:1", "--grid", "elbow_flexion=10:11:1"]))
+        .contains("appears in two grid axes"));
+    std::fs::create_dir_all(&out).unwrap();
+    let empty = out.join("empty.csv");
+    std::fs::write(&empty, "elbow_flexion\n").unwrap();
+    assert!(err(run(&["--poses", empty.to_str().unwrap()])).contains("no poses"));
+    let o = bin().args(["inspect", &arm_path(), "--set", "elbow_flexion=nan"]).output().unwrap();
+    assert!(err(o).contains("not a finite number"));
+    let _ = std::fs::remove_dir_all(&out);
+}

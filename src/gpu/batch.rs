@@ -136,7 +136,8 @@ impl BatchRunner {
         let n_bodies = model.bodies.len();
         let binding = ctx.max_storage_binding();
         let per_pose_out = (n_lines.max(1) * if want_contacts { 32 } else { 4 }.max(4 * n_m)) as u64;
-        let per_pose_in = (n_bodies * std::mem::size_of::<GpuFrame>()) as u64;
+        let per_pose_in =
+            (n_bodies * std::mem::size_of::<GpuFrame>()).max(n_m * std::mem::size_of::<GpuMotion>()) as u64;
         let by_binding = (binding / per_pose_out.max(per_pose_in)).max(1) as usize;
         let by_dispatch =
             (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_lines.max(1);

@@ -47,6 +47,7 @@ pub struct NpyWriter {
     descr: &'static str,
     inner: Vec<usize>,
     values: u64,
+    rows: usize,
     buf: Vec<u8>,
 }
 
@@ -84,13 +85,24 @@ impl NpyWriter {
             descr: T::DESCR,
             inner: inner.to_vec(),
             values: 0,
+            rows: 0,
             buf: Vec::new(),
         })
     }
 
-    /// Appends values (whole rows, in C order).
-    pub fn write<T: Element>(&mut self, values: &[T]) -> Result<()> {
+    /// Appends `rows` whole rows of values, in C order (counted explicitly: a row may hold no
+    /// values when an inner dimension is 0).
+    pub fn write<T: Element>(&mut self, values: &[T], rows: usize) -> Result<()> {
         debug_assert_eq!(T::DESCR, self.descr);
+        let per_row: usize = self.inner.iter().product();
+        if values.len() != rows * per_row {
+            return Err(Error::invalid(
+                self.path.display().to_string(),
+                values.len(),
+                format!("values for {rows} rows of {per_row}"),
+            ));
+        }
+        self.rows += rows;
         self.buf.clear();
         for v in values {
             v.put(&mut self.buf);
@@ -102,11 +114,7 @@ impl NpyWriter {
 
     /// Writes the final shape into the header and renames the file into place.
     pub fn finish(mut self) -> Result<PathBuf> {
-        let row: u64 = self.inner.iter().product::<usize>().max(1) as u64;
-        if !self.values.is_multiple_of(row) {
-            return Err(Error::invalid(self.path.display().to_string(), self.values, "values do not fill whole rows"));
-        }
-        let rows = (self.values / row) as usize;
+        let rows = self.rows;
         let mut file =
             self.file.take().expect("not finished").into_inner().map_err(|e| io(&self.partial)(e.into_error()))?;
         let shape: Vec<usize> = [rows].iter().chain(&self.inner).copied().collect();

@@ -192,9 +192,17 @@ pub fn muscle_plots(model: &Model, lines: &[Line], c: &Curves, out: &Path) -> Re
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     });
     let mut files = Vec::new();
+    let mut used = std::collections::HashSet::new();
     for m in 0..model.muscles.len() {
         let s = series(model, lines, c, m);
-        let stem = file_stem(&s.name);
+        // Names that clean up to the same stem get a number.
+        let mut stem = file_stem(&s.name);
+        let base = stem.clone();
+        let mut k = 2;
+        while !used.insert(stem.clone()) {
+            stem = format!("{base}_{k}");
+            k += 1;
+        }
         let svg = out.join(format!("{stem}.svg"));
         let png = out.join(format!("{stem}.png"));
         let svg_partial = out.join(format!("{stem}.svg.partial"));

@@ -490,6 +490,7 @@ impl Builder<'_> {
                 .iter()
                 .map(|g| grid_axis(&model, g).map_err(|e| self.err("sweep", "grid", e)))
                 .collect::<Result<_>>()?;
+            check_grid(&model, &model.sweep).map_err(|e| self.err("sweep", "grid", e))?;
         }
         Ok(model)
     }
@@ -599,6 +600,22 @@ impl Builder<'_> {
     }
 }
 
+/// The most values one grid axis takes.
+pub const MAX_GRID_VALUES: usize = 1 << 30;
+
+/// Checks a grid as a whole: no coordinate twice, and a product of axis lengths that fits.
+pub fn check_grid(model: &Model, axes: &[GridAxis]) -> std::result::Result<(), String> {
+    let mut total: usize = 1;
+    for (k, a) in axes.iter().enumerate() {
+        if axes[..k].iter().any(|b| b.coordinate == a.coordinate) {
+            return Err(format!("coordinate \"{}\" appears in two grid axes", model.coordinates[a.coordinate].name));
+        }
+        total =
+            total.checked_mul(a.values.len()).filter(|&t| t <= 1 << 40).ok_or("the grid has more than 2^40 poses")?;
+    }
+    Ok(())
+}
+
 /// The values of a grid axis over a model coordinate (degrees in, radians out); the message
 /// says what is wrong.
 pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis, String> {
@@ -618,13 +635,20 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
                 return Err(format!("{}: step {step} must be > 0", g.coordinate));
             }
             let span = g.stop - g.start;
-            let n = (span.abs() / step * (1.0 + 1e-12)).floor() as usize + 1;
+            let steps = (span.abs() / step * (1.0 + 1e-12)).floor();
+            if steps >= MAX_GRID_VALUES as f64 {
+                return Err(format!(
+                    "{}: {steps} steps of {step} from {} to {}: at most {MAX_GRID_VALUES} values an axis",
+                    g.coordinate, g.start, g.stop
+                ));
+            }
+            let n = steps as usize + 1;
             let dir = if span < 0.0 { -1.0 } else { 1.0 };
             (0..n).map(|k| g.start + dir * step * k as f64).collect()
         }
         (None, Some(count)) => {
-            if count == 0 {
-                return Err(format!("{}: count must be at least 1", g.coordinate));
+            if count == 0 || count > MAX_GRID_VALUES {
+                return Err(format!("{}: count {count} must lie in 1..={MAX_GRID_VALUES}", g.coordinate));
             }
             if count == 1 {
                 vec![g.start]

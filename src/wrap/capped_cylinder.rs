@@ -40,7 +40,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::cylinder::wrap_cylinder;
 use super::sphere::wrap_sphere;
-use super::tangency::{is_inside, segment_distance_to_origin, tangent_from_start};
+use super::tangency::{is_inside, norm2, segment_distance_to_origin, tangent_from_start};
 use super::{Solve, Status, WrapResult};
 
 /// Relative depth (in units of |R|) by which a straight piece must enter the solid to count as
@@ -244,8 +244,8 @@ fn seam_path(
         return None;
     }
     let t = sp.points()[2];
-    let seg_pq = pq_xy.hypot(qz - p.z);
-    let seg_qw = arc.hypot(qz); // (F.15) as DESIGN.md reads it: W_z − Q_z = −Q_z.
+    let seg_pq = norm2(pq_xy, qz - p.z);
+    let seg_qw = norm2(arc, qz); // (F.15) as DESIGN.md reads it: W_z − Q_z = −Q_z.
     Some(WrapResult::wrapped(&[*p, q, w, t, *s], &[seg_pq, seg_qw, sp.segments()[1], sp.segments()[2]]))
 }
 

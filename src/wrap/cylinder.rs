@@ -10,7 +10,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::tangency::{arc_length, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_to_end};
+use super::tangency::{arc_length, norm2, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_to_end};
 use super::{Status, WrapResult};
 
 /// The contacts of a path over a cylinder computed as if Q and T were active (Appendix D,
@@ -63,9 +63,9 @@ impl CylinderContacts {
     /// The wrapped path P, Q, T, S with its segment lengths (D.7).
     pub fn path(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> WrapResult {
         let [pq, qt, ts] = self.lengths_xy;
-        let seg_pq = pq.hypot(self.q.z - p.z);
-        let seg_qt = qt.hypot(self.t.z - self.q.z); // (D.7)
-        let seg_ts = ts.hypot(s.z - self.t.z);
+        let seg_pq = norm2(pq, self.q.z - p.z);
+        let seg_qt = norm2(qt, self.t.z - self.q.z); // (D.7)
+        let seg_ts = norm2(ts, s.z - self.t.z);
         WrapResult::wrapped(&[*p, self.q, self.t, *s], &[seg_pq, seg_qt, seg_ts])
     }
 }

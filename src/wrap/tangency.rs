@@ -81,6 +81,13 @@ pub fn arc_length(wrap_angle: f64, r: f64) -> f64 {
     r.abs() * wrap_angle
 }
 
+/// √(a² + b²) without libm's `hypot`, which costs a quarter of a cylinder wrap (perf profile);
+/// exact enough for any coordinate below 1e150.
+#[inline]
+pub fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 /// Shortest distance from the origin to the segment from `a` to `b` (any dimension).
 #[inline]
 pub fn segment_distance_to_origin<const D: usize>(a: &nalgebra::SVector<f64, D>, b: &nalgebra::SVector<f64, D>) -> f64 {

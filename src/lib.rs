@@ -20,6 +20,7 @@
 pub mod bench;
 pub mod error;
 pub mod eval;
+pub mod fit;
 pub mod frame;
 pub mod gpu;
 pub mod io;

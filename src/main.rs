@@ -57,8 +57,32 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         reps: usize,
     },
+    /// Fit a plane, sphere, ellipsoid, cylinder or polynomial line to digitised points (van der
+    /// Helm, Appendices A-E); prints the parameters, the mean residual and a TOML snippet.
+    Fit {
+        /// The form.
+        #[arg(value_enum)]
+        form: FitForm,
+        /// A CSV of x,y,z per row (a header line is allowed); `-` for standard input.
+        points: String,
+        /// The line's polynomial order.
+        #[arg(long, default_value_t = 2)]
+        order: usize,
+        /// Hold the ellipsoid's m_x at 0, as van der Helm does for the thorax.
+        #[arg(long)]
+        fix_mx0: bool,
+    },
     /// List the GPU adapters wgpu sees, the one musclewrap would choose and its limits.
     Info,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FitForm {
+    Plane,
+    Sphere,
+    Ellipsoid,
+    Cylinder,
+    Line,
 }
 
 #[derive(clap::Args)]
@@ -128,6 +152,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep(args),
         Command::Inspect { model, set } => inspect(&model, &set),
         Command::Bench { evals, model, out, reps } => bench(evals, &model, &out, reps),
+        Command::Fit { form, points, order, fix_mx0 } => fit(form, &points, order, fix_mx0),
         Command::Info => info(),
     };
     match outcome {
@@ -305,6 +330,29 @@ fn bench(evals: usize, model: &str, out: &std::path::Path, reps: usize) -> muscl
     musclewrap::io::npy::write_atomic(&path, serde_json::to_string_pretty(&json).expect("JSON").as_bytes())?;
     println!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)
+}
+
+fn fit(form: FitForm, points: &str, order: usize, fix_mx0: bool) -> musclewrap::Result<ExitCode> {
+    use musclewrap::fit::cli::{fit_report, read_points, Form};
+    let text = if points == "-" {
+        let mut t = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut t)
+            .map_err(|source| musclewrap::Error::Io { path: "stdin".into(), source })?;
+        t
+    } else {
+        std::fs::read_to_string(points).map_err(|source| musclewrap::Error::Io { path: points.into(), source })?
+    };
+    let pts = read_points(&text, points)?;
+    let form = match form {
+        FitForm::Plane => Form::Plane,
+        FitForm::Sphere => Form::Sphere,
+        FitForm::Ellipsoid => Form::Ellipsoid,
+        FitForm::Cylinder => Form::Cylinder,
+        FitForm::Line => Form::Line,
+    };
+    let report = fit_report(form, &pts, order, fix_mx0)?;
+    print!("{report}");
+    Ok(if report.contains("NOT CONVERGED") { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }
 
 fn info() -> musclewrap::Result<ExitCode> {

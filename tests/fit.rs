@@ -122,7 +122,6 @@ fn k2_table_forms_sampled_and_refitted_give_back_the_table() {
             assert!((a - b).abs() < 1e-9, "{:?}", f.coefficients);
         }
     }
-    }
     // Table 4 art_gh_sc, a sphere: m = (187.3, 14.9, 57.6), r = 32.0.
     let mut rng = common::rng(45);
     let m = Vector3::new(187.3, 14.9, 57.6);

@@ -205,3 +205,55 @@ fn the_fit_cli_prints_a_snippet_that_pastes_into_a_model() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("line 2"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Review cases: the tables' normal orientation, a short arc of a cylinder, a lateral patch of
+/// the thorax with m_x held at 0, and data that cannot determine the form.
+#[test]
+fn fits_from_hard_data_are_right_or_refused() {
+    let mut rng = common::rng(47);
+    // Table 3 lig_con_cl: n = (0.17, −0.99, 0.01), c = (126.7, 52.3, 79.0); n·c < 0 as in (A1).
+    let n = Vector3::new(0.17, -0.99, 0.01).normalize();
+    let c = Vector3::new(126.7, 52.3, 79.0);
+    let (e1, e2) = (n.cross(&Vector3::z()).normalize(), n.cross(&n.cross(&Vector3::z())).normalize());
+    let pts: Vec<_> =
+        (0..30).map(|_| c + e1 * rng.random_range(-3.0..3.0) + e2 * rng.random_range(-2.0..2.0)).collect();
+    let f = fit_plane(&pts).unwrap();
+    assert!((f.normal - n).norm() < 1e-6, "{:?}", f.normal);
+    // A 15 mm patch over 90° of a radius-20 cylinder: the axis is the smallest spread direction.
+    let d = Vector3::new(0.0, 1.0, 0.2).normalize();
+    let (u, w) = (d.cross(&Vector3::x()).normalize(), d.cross(&d.cross(&Vector3::x())).normalize());
+    let pts: Vec<_> = (0..100)
+        .map(|_| {
+            let (s, phi) = (rng.random_range(0.0..15.0), rng.random_range(0.0..std::f64::consts::FRAC_PI_2));
+            d * s + (u * phi.cos() + w * phi.sin()) * 20.0 + gauss(&mut rng, 0.02)
+        })
+        .collect();
+    let f = fit_cylinder(&pts).unwrap();
+    assert!(f.direction.dot(&d).abs() > 0.999 && (f.radius - 20.0).abs() < 0.5, "{:?} {}", f.direction, f.radius);
+    // The K2 thorax's lateral side only, m_x held at 0.
+    let (m, a) = (Vector3::new(0.0, -296.2, 77.8), Vector3::new(153.0, 404.2, 130.0));
+    let pts: Vec<_> = (0..80)
+        .map(|_| loop {
+            let v = common::unit(&mut rng);
+            if v.x > 0.86 {
+                break m + v.component_mul(&a) + gauss(&mut rng, 0.5);
+            }
+        })
+        .collect();
+    let f = fit_ellipsoid(&pts, true).unwrap();
+    assert!(
+        !f.convergence.converged || (f.axes - a).norm() < 60.0,
+        "reported converged far off: {:?} {:?}",
+        f.axes,
+        f.convergence
+    );
+    // Too few distinct points.
+    let dup = vec![
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(2.0, 0.0, 0.0),
+    ];
+    assert!(line::fit_line(&dup, 3).unwrap_err().to_string().contains("distinct"));
+    assert!(fit_sphere(&[Vector3::repeat(1.0); 6]).unwrap_err().to_string().contains("coincide"));
+}

@@ -113,9 +113,9 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
         }
         Form::Cylinder => {
             let f = super::cylinder::fit_cylinder(points)?;
-            let _ = writeln!(w, "cylinder (van der Helm, Appendix D)\nx0, y0, z0: {}\nd: [{:.6}, {:.6}, {:.6}]\nr: {:.4}\nmean residual e: {:.4}", v(&f.origin), f.direction.x, f.direction.y, f.direction.z, f.radius, f.residual);
+            let _ = writeln!(w, "cylinder (van der Helm, Appendix D)\nx0, y0, z0: {}\nd: [{:.12}, {:.12}, {:.12}]\nr: {:.4}\nmean residual e: {:.4}", v(&f.origin), f.direction.x, f.direction.y, f.direction.z, f.radius, f.residual);
             conv(w, f.convergence);
-            let _ = writeln!(w, "\n# TOML: an obstacle (choose the radius's sign for the wrapping direction)\n[[obstacle]]\nname = \"cylinder\"\nbody = \"BODY\"\ntype = \"cylinder\"\nradius = {:.4}\nframe = {{ origin = {}, z = [{:.6}, {:.6}, {:.6}] }}", f.radius, v(&f.origin), f.direction.x, f.direction.y, f.direction.z);
+            let _ = writeln!(w, "\n# TOML: an obstacle (choose the radius's sign for the wrapping direction)\n[[obstacle]]\nname = \"cylinder\"\nbody = \"BODY\"\ntype = \"cylinder\"\nradius = {:.4}\nframe = {{ origin = {}, z = [{:.12}, {:.12}, {:.12}] }}", f.radius, v(&f.origin), f.direction.x, f.direction.y, f.direction.z);
         }
         Form::Line => {
             let f = super::line::fit_line(points, order)?;

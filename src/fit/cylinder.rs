@@ -45,40 +45,22 @@ pub fn fit_cylinder(points: &[Vector3<f64>]) -> Result<CylinderFit> {
         return Err(Error::invalid("points", "identical", "a cylinder needs distinct points"));
     }
     let q: Vec<Vector3<f64>> = points.iter().map(|p| (p - centroid) / size).collect();
-    // The first axis: the principal direction of the points (the largest singular vector).
+    // First axes: each principal direction of the points (the largest is the axis for a long
+    // patch, a smaller one for a short arc), each fitted, the lowest criterion kept.
     let z = DMatrix::from_fn(q.len(), 3, |i, j| q[i][j]);
     let svd = z.svd(false, true);
     let vt = svd.v_t.expect("requested");
-    let k = (0..3).max_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b])).unwrap_or(0);
-    let mut d = Vector3::new(vt[(k, 0)], vt[(k, 1)], vt[(k, 2)]).normalize();
-    let mut x0 = Vector3::zeros();
     let dist = |p: &Vector3<f64>, x0: &Vector3<f64>, d: &Vector3<f64>| (p - x0).cross(d).norm(); // (D2)
-    let mut r = q.iter().map(|p| dist(p, &x0, &d)).sum::<f64>() / n;
-    let mut total = Convergence { iterations: 0, converged: false };
-    // Re-centre the local parameters a few times: each LM run works near the current axis.
-    for _ in 0..8 {
-        let (e1, e2) = perpendicular_basis(&d);
-        let local = |t: &DVector<f64>| {
-            let dn = (d + e1 * t[0] + e2 * t[1]).normalize();
-            let xn = x0 + e1 * t[2] + e2 * t[3];
-            (xn, dn, t[4])
-        };
-        let (t, c) = lm::minimise(DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, r]), &[1e-7; 5], q.len(), |t, out| {
-            let (xn, dn, rn) = local(t);
-            for (o, p) in out.iter_mut().zip(&q) {
-                *o = dist(p, &xn, &dn) - rn; // (D4)
-            }
-            true
-        });
-        let (xn, dn, rn) = local(&t);
-        let moved = (dn - d).norm() + (xn - x0).norm();
-        (x0, d, r) = (xn, dn, rn);
-        total.iterations += c.iterations;
-        total.converged = c.converged;
-        if moved < 1e-13 {
-            break;
+    let mut best: Option<(f64, Vector3<f64>, Vector3<f64>, f64, Convergence)> = None;
+    for k in 0..3 {
+        let d0 = Vector3::new(vt[(k, 0)], vt[(k, 1)], vt[(k, 2)]).normalize();
+        let (x0, d, r, conv) = refine(&q, d0, &dist);
+        let v = q.iter().map(|p| (dist(p, &x0, &d) - r).powi(2)).sum::<f64>() / (2.0 * n);
+        if best.as_ref().is_none_or(|b| v < b.0) {
+            best = Some((v, x0, d, r, conv));
         }
     }
+    let (_, x0, d, r, total) = best.expect("three starts");
     if r.abs() < 1e-12 {
         return Err(Error::invalid("points", "collinear", "a cylinder needs points that are not on one line"));
     }
@@ -88,12 +70,46 @@ pub fn fit_cylinder(points: &[Vector3<f64>]) -> Result<CylinderFit> {
         direction = -direction;
     }
     let mut origin = centroid + x0 * size;
-    // Nearest point of the axis to the centroid, then along the axis to z = 0 when possible.
+    // Nearest point of the axis to the centroid, then along the axis to z = 0 (the paper's
+    // form) when that stays within a few data sizes; else the nearest point is kept.
     origin -= direction * (origin - centroid).dot(&direction);
-    if direction.z.abs() > 1e-9 {
+    if direction.z.abs() > 1e-9 && (origin.z / direction.z).abs() <= 10.0 * size + origin.z.abs().min(10.0 * size) {
         origin -= direction * (origin.z / direction.z);
     }
     let radius = r.abs() * size;
     let residual = points.iter().map(|p| ((p - origin).cross(&direction).norm() - radius).abs()).sum::<f64>() / n;
     Ok(CylinderFit { origin, direction, radius, residual, convergence: total })
+}
+
+/// LM from the axis direction `d0` through the centroid (the origin of `q`), re-centring the
+/// local parameters until the axis stops moving.
+fn refine(
+    q: &[Vector3<f64>],
+    d0: Vector3<f64>,
+    dist: &impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> f64,
+) -> (Vector3<f64>, Vector3<f64>, f64, Convergence) {
+    let n = q.len() as f64;
+    let (mut x0, mut d) = (Vector3::zeros(), d0);
+    let mut r = q.iter().map(|p| dist(p, &x0, &d)).sum::<f64>() / n;
+    let mut total = Convergence { iterations: 0, converged: false };
+    for _ in 0..20 {
+        let (e1, e2) = perpendicular_basis(&d);
+        let local = |t: &DVector<f64>| ((d + e1 * t[0] + e2 * t[1]).normalize(), x0 + e1 * t[2] + e2 * t[3], t[4]);
+        let (t, c) = lm::minimise(DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, r]), &[1e-7; 5], q.len(), |t, out| {
+            let (dn, xn, rn) = local(t);
+            for (o, p) in out.iter_mut().zip(q) {
+                *o = dist(p, &xn, &dn) - rn; // (D4)
+            }
+            true
+        });
+        let (dn, xn, rn) = local(&t);
+        let moved = (dn - d).norm() + (xn - x0).norm();
+        (x0, d, r) = (xn, dn, rn);
+        total.iterations += c.iterations;
+        if moved < 1e-12 {
+            total.converged = c.converged;
+            break;
+        }
+    }
+    (x0, d, r, total)
 }

@@ -44,9 +44,14 @@ pub fn distance(p: &Vector3<f64>, a: &Vector3<f64>) -> Option<f64> {
         }
     }
     if f(p, a, start) <= 0.0 {
-        // A point inside on the plane of the smallest axis: the nearest point lies at the end
-        // of that branch.
-        return Some(-(p - nearest(p, a, start)).norm());
+        // A point inside, on the plane of the smallest axis: the nearest point leaves that plane.
+        // Its other coordinates follow (C2) at μ = −a_min²/2; the smallest axis's coordinate
+        // puts it on the surface.
+        let k = (0..3).min_by(|&i, &j| a[i].total_cmp(&a[j])).unwrap_or(0);
+        let mut x = nearest(p, a, start);
+        let rest: f64 = (0..3).filter(|&j| j != k).map(|j| (x[j] / a[j]).powi(2)).sum();
+        x[k] = a[k] * (1.0 - rest).max(0.0).sqrt();
+        return Some(-(p - x).norm());
     }
     let mut lo = start;
     let mut mu = 0.5 * (lo + hi);
@@ -85,13 +90,17 @@ pub fn fit_ellipsoid(points: &[Vector3<f64>], fix_mx0: bool) -> Result<Ellipsoid
     // Work in coordinates scaled to unit size; with m_x fixed the x origin must stay at 0.
     let c = Vector3::new(if fix_mx0 { 0.0 } else { plane.centroid.x }, plane.centroid.y, plane.centroid.z);
     let q: Vec<Vector3<f64>> = points.iter().map(|p| (p - c) / size).collect();
-    // (C7): A x² + B y² + C z² + D x + E y + F z + G = 0.
+    // (C7): A x² + B y² + C z² + D x + E y + F z + G = 0; with m_x held at 0, D = 0 by (C9),
+    // so the x column is left out and the first estimate already respects the constraint.
     let z = DMatrix::from_fn(q.len(), 7, |i, j| match j {
         0..=2 => q[i][j] * q[i][j],
+        3 if fix_mx0 => 0.0,
         3..=5 => q[i][j - 3],
         _ => 1.0,
     });
+    let z = if fix_mx0 { z.remove_column(3) } else { z };
     let (v, _) = tlls(z);
+    let v = if fix_mx0 { nalgebra::DVector::from_vec(vec![v[0], v[1], v[2], 0.0, v[3], v[4], v[5]]) } else { v };
     let mut m = Vector3::zeros();
     let mut a = Vector3::repeat(1.0);
     if v[0] * v[1] > 0.0 && v[1] * v[2] > 0.0 {
@@ -132,6 +141,8 @@ pub fn fit_ellipsoid(points: &[Vector3<f64>], fix_mx0: bool) -> Result<Ellipsoid
     let (mq, aq) = unpack(&t);
     let centre = c + mq * size;
     let axes = aq * size;
+    // Semi-axes far beyond the data's extent: the data do not determine the form.
+    let convergence = super::Convergence { converged: convergence.converged && aq.max() < 100.0, ..convergence };
     let residual =
         points.iter().filter_map(|p| distance(&(p - centre), &axes)).map(f64::abs).sum::<f64>() / points.len() as f64;
     Ok(EllipsoidFit { centre, axes, residual, convergence })

@@ -13,6 +13,12 @@ pub const MAX_ITERATIONS: u32 = 500;
 /// Relative change of the criterion below which the fit has converged.
 pub const TOLERANCE: f64 = 1e-14;
 
+/// Whether the iteration stopped at a stationary point: the gradient of V small against √V (the
+/// data are scaled to unit size by every caller) and the Marquardt parameter not blown up.
+fn stationary(grad: &DVector<f64>, v: f64, alpha: f64) -> bool {
+    grad.norm() <= 1e-2 * v.sqrt() + 1e-10 && alpha < 1e8
+}
+
 /// Minimises V(θ) = (1/N) Σ ½ eᵢ(θ)² from `theta`. `residuals(θ, out)` fills eᵢ and returns
 /// false when θ is not admissible (the step is then treated as failed). `steps` are the forward
 /// difference steps per parameter.
@@ -71,7 +77,7 @@ pub fn minimise(
                 f *= 2.0;
                 fails = 0;
                 if done {
-                    return (theta, Convergence { iterations: it, converged: true });
+                    return (theta, Convergence { iterations: it, converged: stationary(&grad, v, alpha) });
                 }
                 break;
             }
@@ -83,8 +89,8 @@ pub fn minimise(
             }
             fails += 1;
             if fails > 60 || v == 0.0 {
-                // No decrease possible any more: at the minimum within rounding.
-                return (theta, Convergence { iterations: it, converged: v == 0.0 || fails > 60 && alpha > 1e12 });
+                // No decrease possible any more: converged only if the gradient says so.
+                return (theta, Convergence { iterations: it, converged: v == 0.0 || stationary(&grad, v, 0.0) });
             }
         }
     }

@@ -22,9 +22,35 @@ pub fn check_points(points: &[Vector3<f64>], at_least: usize, form: &str) -> Res
         return Err(Error::invalid("points", points.len(), format!("a {form} needs at least {at_least} points")));
     }
     for (i, p) in points.iter().enumerate() {
-        if !p.iter().all(|c| c.is_finite()) {
-            return Err(Error::invalid(format!("points[{i}]"), format!("{:?}", p.as_slice()), "must be finite"));
+        if !p.iter().all(|c| c.is_finite() && c.abs() < 1e100) {
+            return Err(Error::invalid(
+                format!("points[{i}]"),
+                format!("{:?}", p.as_slice()),
+                "must be finite and below 1e100",
+            ));
         }
+    }
+    let first = points[0];
+    let spread = points.iter().map(|p| (p - first).norm()).fold(0.0, f64::max);
+    let scale = points.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    if spread <= 1e-12 * scale || spread < 1e-100 {
+        return Err(Error::invalid("points", spread, format!("the points of a {form} must not all coincide")));
+    }
+    let mut distinct: Vec<&Vector3<f64>> = Vec::new();
+    for p in points {
+        if distinct.iter().all(|q| (*q - p).norm() > 1e-12 * spread) {
+            distinct.push(p);
+            if distinct.len() >= at_least {
+                break;
+            }
+        }
+    }
+    if distinct.len() < at_least {
+        return Err(Error::invalid(
+            "points",
+            distinct.len(),
+            format!("distinct points: a {form} needs at least {at_least}"),
+        ));
     }
     Ok(())
 }

@@ -36,8 +36,9 @@ pub fn fit_plane(points: &[Vector3<f64>]) -> Result<PlaneFit> {
         return Err(Error::invalid("points", "collinear", "a plane needs points that are not on one line"));
     }
     let mut normal = Vector3::new(v[0], v[1], v[2]).normalize();
-    // (A1) writes Ax + By + Cz + 1 = 0; we report a unit normal, oriented away from the origin.
-    if normal.dot(&centroid) < 0.0 {
+    // (A1) writes Ax + By + Cz + 1 = 0, so (A, B, C)·c = −1: the tables' normals point towards
+    // the origin's side (n·c < 0), and so does ours.
+    if normal.dot(&centroid) > 0.0 {
         normal = -normal;
     }
     let residual = points.iter().map(|p| (p - centroid).dot(&normal).abs()).sum::<f64>() / n;

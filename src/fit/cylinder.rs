@@ -51,7 +51,8 @@ pub fn fit_cylinder(points: &[Vector3<f64>]) -> Result<CylinderFit> {
     let svd = z.svd(false, true);
     let vt = svd.v_t.expect("requested");
     let dist = |p: &Vector3<f64>, x0: &Vector3<f64>, d: &Vector3<f64>| (p - x0).cross(d).norm(); // (D2)
-    let mut best: Option<(f64, Vector3<f64>, Vector3<f64>, f64, Convergence)> = None;
+    type Candidate = (f64, Vector3<f64>, Vector3<f64>, f64, Convergence);
+    let mut best: Option<Candidate> = None;
     for k in 0..3 {
         let d0 = Vector3::new(vt[(k, 0)], vt[(k, 1)], vt[(k, 2)]).normalize();
         let (x0, d, r, conv) = refine(&q, d0, &dist);

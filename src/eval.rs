@@ -10,7 +10,7 @@ use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
 use crate::model::{Line, Model};
-use crate::moment_arm::{coordinate_motions, moment_arms};
+use crate::moment_arm::{coordinate_motions, moment_arms, moment_arms_placed};
 use crate::poses::PoseSource;
 use crate::wrap::Status;
 
@@ -160,13 +160,14 @@ fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], momen
             let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
             let frames = body_frames(model, q);
             let placed = place_obstacles(model, &frames);
+            let motions = if m > 0 { coordinate_motions(model, q, &frames) } else { Vec::new() };
             for &l in which {
                 let r = evaluate_line_placed(&lines[l], q, &frames, &placed);
                 lengths[l] = r.length;
                 status[l] = status_code(r.status);
                 flags[l] = r.flags;
                 if m > 0 {
-                    let a = moment_arms(model, &lines[l], q, &frames, moments);
+                    let a = moment_arms_placed(model, &lines[l], q, &frames, &placed, &motions, moments);
                     arms[l * m..(l + 1) * m].copy_from_slice(&a);
                 }
             }

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::eval::evaluate_line;
 use crate::frame::Frame;
-use crate::kinematics::{body_frames, line_pieces, Piece, PlacedObstacle};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
 use crate::model::{Joint, Line, Model, ObstacleShape};
 use crate::wrap::{Status, WrapResult};
 
@@ -119,7 +119,21 @@ fn point_bodies(model: &Model, obstacle: usize, w: &WrapResult, p_body: usize, s
 
 /// Analytic moment arms of `line` at pose `q` about each coordinate in `coordinates`.
 pub fn moment_arms(model: &Model, line: &Line, q: &[f64], frames: &[Frame], coordinates: &[usize]) -> Vec<f64> {
-    let motions = coordinate_motions(model, q, frames);
+    let placed = place_obstacles(model, frames);
+    moment_arms_placed(model, line, q, frames, &placed, &coordinate_motions(model, q, frames), coordinates)
+}
+
+/// [`moment_arms`] with the pose's obstacles placed ([`place_obstacles`]) and coordinate motions
+/// ([`coordinate_motions`]) computed once for all lines, as batch evaluation calls it.
+pub fn moment_arms_placed(
+    model: &Model,
+    line: &Line,
+    q: &[f64],
+    frames: &[Frame],
+    placed: &[PlacedObstacle],
+    motions: &[CoordinateMotion],
+    coordinates: &[usize],
+) -> Vec<f64> {
     let mut dl = vec![0.0; coordinates.len()];
     let mut add = |a: &Vector3<f64>, ab: usize, b: &Vector3<f64>, bb: usize| {
         let d = b - a;
@@ -133,22 +147,20 @@ pub fn moment_arms(model: &Model, line: &Line, q: &[f64], frames: &[Frame], coor
             dl[k] += u.dot(&(velocity(model, m, bb, b) - velocity(model, m, ab, a)));
         }
     };
-    for piece in line_pieces(model, line, q, frames) {
-        match piece {
-            Piece::Straight(a, b) | Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p: a, s: b, .. } => {
-                add(&a.x, a.body, &b.x, b.body)
-            }
-            Piece::Wrap { obstacle, placed: PlacedObstacle::Set(set), p, s } => {
-                let w = set.wrap_finite(&p.x, &s.x);
-                let points = w.points();
-                let bodies = point_bodies(model, obstacle, &w, p.body, s.body);
-                let pieces = if w.status == Status::Wrapped { straight_pieces(points.len()) } else { &[(0, 1)] };
-                for &(i, j) in pieces {
-                    add(&points[i], bodies[i], &points[j], bodies[j]);
-                }
+    visit_pieces(line, q, frames, placed, |piece| match piece {
+        Piece::Straight(a, b) | Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p: a, s: b, .. } => {
+            add(&a.x, a.body, &b.x, b.body)
+        }
+        Piece::Wrap { obstacle, placed: PlacedObstacle::Set(set), p, s } => {
+            let w = set.wrap_finite(&p.x, &s.x);
+            let points = w.points();
+            let bodies = point_bodies(model, obstacle, &w, p.body, s.body);
+            let pieces = if w.status == Status::Wrapped { straight_pieces(points.len()) } else { &[(0, 1)] };
+            for &(i, j) in pieces {
+                add(&points[i], bodies[i], &points[j], bodies[j]);
             }
         }
-    }
+    });
     dl.into_iter().map(|d| 0.0 - d).collect() // never -0.0
 }
 

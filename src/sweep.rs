@@ -13,11 +13,11 @@ use std::time::Instant;
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::eval::{evaluate_line, status_from_code, DeviceChoice, Evaluator};
+use crate::eval::{evaluate_line, evaluate_line_placed, status_from_code, DeviceChoice, Evaluator};
 use crate::io::npy::{write_atomic, NpyWriter};
-use crate::kinematics::body_frames;
+use crate::kinematics::{body_frames, place_obstacles};
 use crate::model::{Line, LineElement, Model};
-use crate::moment_arm::moment_arms;
+use crate::moment_arm::{coordinate_motions, moment_arms_placed};
 use crate::poses::{CsvRows, Grid, NpyRows, PoseSource};
 use crate::wrap::Status;
 
@@ -316,9 +316,11 @@ pub fn run(
                 c.arms.extend((0..n_lines).map(|l| b.moment_arms[(k * n_lines + l) * n_m]));
                 if let Some((sl, sa)) = c.straight.as_mut() {
                     let frames = body_frames(model, q);
+                    let placed = place_obstacles(model, &frames);
+                    let motions = coordinate_motions(model, q, &frames);
                     for line in &straight_lines {
-                        sl.push(evaluate_line(model, line, q, &frames).length);
-                        sa.push(moment_arms(model, line, q, &frames, &swept)[0]);
+                        sl.push(evaluate_line_placed(line, q, &frames, &placed).length);
+                        sa.push(moment_arms_placed(model, line, q, &frames, &placed, &motions, &swept)[0]);
                     }
                 }
             }
@@ -504,15 +506,7 @@ fn check_samples(model: &Model, lines: &[Line], samples: &[Sample], swept: &[usi
                 stats.near_threshold += 1;
             } else {
                 stats.failures += 1;
-                if stats.examples.len() < 5 {
-                    stats.examples.push(format!(
-                        "line {} at pose {:?} deg: status {} vs reference {}",
-                        s.line,
-                        s.pose.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
-                        s.status,
-                        code
-                    ));
-                }
+                example(&mut stats, s, format!("status {} vs reference {code}", s.status));
             }
             continue;
         }
@@ -520,21 +514,21 @@ fn check_samples(model: &Model, lines: &[Line], samples: &[Sample], swept: &[usi
         errors.push(e);
         if e > length_tolerance(r.length, scale) {
             stats.failures += 1;
-            if stats.examples.len() < 5 {
-                stats.examples.push(format!(
-                    "line {} at pose {:?} deg: length {} vs reference {}",
-                    s.line,
-                    s.pose.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
-                    s.length,
-                    r.length
-                ));
-            }
+            example(&mut stats, s, format!("length {} vs reference {}", s.length, r.length));
         }
     }
     errors.sort_by(f64::total_cmp);
     stats.max_error = errors.last().copied().unwrap_or(0.0);
     stats.median_error = errors.get(errors.len() / 2).copied().unwrap_or(0.0);
     stats
+}
+
+/// Keeps the first few failures of the check, each with its line and pose.
+fn example(stats: &mut CheckStats, s: &Sample, what: String) {
+    if stats.examples.len() < 5 {
+        let pose: Vec<f64> = s.pose.iter().map(|&v| degrees(v)).collect();
+        stats.examples.push(format!("line {} at pose {pose:?} deg: {what}", s.line));
+    }
 }
 
 /// The output directory must be writable: tried before any work starts.

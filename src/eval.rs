@@ -9,6 +9,7 @@ use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
+use crate::lean::{self, LeanPlan};
 use crate::model::{Line, Model};
 use crate::moment_arm::{coordinate_motions, moment_arms, moment_arms_placed};
 use crate::poses::PoseSource;
@@ -129,19 +130,29 @@ impl Batch {
 }
 
 /// Every line at every pose of `poses` (row-major, `model.coordinates.len()` values a pose,
-/// `n_poses` poses) on the CPU reference, with analytic moment arms about `moments`.
+/// `n_poses` poses) on the f64 reference alone, with analytic moment arms about `moments`: the
+/// oracle that the faster paths ([`Evaluator`]) are tested against.
 pub fn evaluate_cpu(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize, moments: &[usize]) -> Batch {
     let mut batch = Batch::zeros(n_poses, lines.len(), moments.len());
     let all: Vec<usize> = (0..lines.len()).collect();
-    fill_cpu(model, lines, &all, poses, moments, &mut batch);
+    fill_cpu(model, lines, &LeanPlan::default(), &all, poses, moments, &mut batch);
     batch
 }
 
-/// Evaluates the lines `which` on the CPU reference into `batch`, poses in parallel on the
-/// current rayon pool (all cores by default; the bench runs it in a one-thread pool too).
-fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], moments: &[usize], batch: &mut Batch) {
+/// Evaluates the lines of `lean` on the lean path and the lines `which` on the CPU reference
+/// into `batch`, poses in parallel on the current rayon pool (all cores by default; the bench
+/// runs it in a one-thread pool too). Moment arms always come from the reference.
+fn fill_cpu(
+    model: &Model,
+    lines: &[Line],
+    lean: &LeanPlan,
+    which: &[usize],
+    poses: &[f64],
+    moments: &[usize],
+    batch: &mut Batch,
+) {
     use rayon::prelude::*;
-    if which.is_empty() || batch.n_poses == 0 {
+    if (which.is_empty() && lean.is_empty()) || batch.n_poses == 0 {
         return;
     }
     let n = model.coordinates.len();
@@ -156,17 +167,26 @@ fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], momen
         .zip(batch.flags.par_chunks_mut(n_lines))
         .zip(arms.par_chunks_mut(arms_per_pose))
         .enumerate()
-        .for_each(|(k, (((lengths, status), flags), arms))| {
+        .for_each_init(lean::Scratch::default, |scratch, (k, (((lengths, status), flags), arms))| {
             let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
             let frames = body_frames(model, q);
-            let placed = place_obstacles(model, &frames);
-            let motions = if m > 0 { coordinate_motions(model, q, &frames) } else { Vec::new() };
-            for &l in which {
-                let r = evaluate_line_placed(&lines[l], q, &frames, &placed);
+            let mut put = |l: usize, r: LineResult| {
                 lengths[l] = r.length;
                 status[l] = status_code(r.status);
                 flags[l] = r.flags;
-                if m > 0 {
+            };
+            let mut overflowed = Vec::new();
+            lean.evaluate(&frames, scratch, |l, r| if r.length.is_finite() { put(l, r) } else { overflowed.push(l) });
+            if which.is_empty() && overflowed.is_empty() && m == 0 {
+                return;
+            }
+            let placed = place_obstacles(model, &frames);
+            let motions = if m > 0 { coordinate_motions(model, q, &frames) } else { Vec::new() };
+            for &l in which.iter().chain(&overflowed) {
+                put(l, evaluate_line_placed(&lines[l], q, &frames, &placed));
+            }
+            if m > 0 {
+                for l in lean.lines().chain(which.iter().copied()) {
                     let a = moment_arms_placed(model, &lines[l], q, &frames, &placed, &motions, moments);
                     arms[l * m..(l + 1) * m].copy_from_slice(&a);
                 }
@@ -177,11 +197,13 @@ fn fill_cpu(model: &Model, lines: &[Line], which: &[usize], poses: &[f64], momen
 /// Where [`Evaluator`] runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DeviceChoice {
-    /// The GPU when one is found (`MUSCLEWRAP_BACKEND` may force one), else the CPU.
+    /// A hardware GPU when one is found, else the CPU; a software adapter (lavapipe, llvmpipe)
+    /// only when `MUSCLEWRAP_BACKEND` names its backend.
     Auto,
     /// The GPU, or an error when there is none.
     Gpu,
-    /// The CPU reference only.
+    /// The CPU only: the lean path ([`crate::lean`]) for lines over one sphere or cylinder, the
+    /// f64 reference for the rest.
     Cpu,
 }
 
@@ -207,6 +229,9 @@ pub struct Evaluator<'m> {
     model: &'m Model,
     lines: Vec<Line>,
     gpu: Option<GpuPart>,
+    /// CPU lines over one sphere or cylinder (or none): the lean path.
+    lean: LeanPlan,
+    /// The other CPU lines: the reference.
     on_cpu: Vec<usize>,
     moments: Vec<usize>,
 }
@@ -225,7 +250,21 @@ impl<'m> Evaluator<'m> {
         let moments = moments.to_vec();
         let ctx = match choice {
             DeviceChoice::Cpu => None,
-            DeviceChoice::Auto => GpuContext::from_env()?,
+            DeviceChoice::Auto => match GpuContext::from_env()? {
+                // A software adapter runs the kernels on these same CPU cores, slower than the
+                // CPU path (BENCHMARKS.md): auto takes it only when MUSCLEWRAP_BACKEND asks.
+                Some(ctx)
+                    if ctx.adapter.device_type == "Cpu"
+                        && crate::gpu::BackendChoice::from_env()? == crate::gpu::BackendChoice::Auto =>
+                {
+                    eprintln!(
+                        "musclewrap: {} is a software adapter, slower than the CPU path; evaluating on the CPU (--device gpu forces it)",
+                        ctx.adapter
+                    );
+                    None
+                }
+                other => other,
+            },
             DeviceChoice::Gpu => Some(GpuContext::from_env()?.ok_or_else(|| {
                 Error::Gpu(
                     "no GPU adapter found (install mesa-vulkan-drivers for the software one, or use --device cpu)"
@@ -234,8 +273,7 @@ impl<'m> Evaluator<'m> {
             })?),
         };
         let Some(ctx) = ctx else {
-            let on_cpu = (0..lines.len()).collect();
-            return Ok(Evaluator { model, lines, gpu: None, on_cpu, moments });
+            return Ok(Evaluator::cpu_only(model, lines, moments));
         };
         let mut on_gpu = Vec::new();
         let mut on_cpu = Vec::new();
@@ -254,12 +292,18 @@ impl<'m> Evaluator<'m> {
             // Auto falls back to the CPU when the GPU cannot take the model.
             Err(e) if choice == DeviceChoice::Auto => {
                 eprintln!("musclewrap: the GPU cannot take this model ({e}); evaluating on the CPU");
-                let on_cpu = (0..lines.len()).collect();
-                return Ok(Evaluator { model, lines, gpu: None, on_cpu, moments });
+                return Ok(Evaluator::cpu_only(model, lines, moments));
             }
             Err(e) => return Err(e),
         };
-        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), on_cpu, moments })
+        let (lean, on_cpu) = LeanPlan::new(model, &lines, &on_cpu);
+        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), lean, on_cpu, moments })
+    }
+
+    fn cpu_only(model: &'m Model, lines: Vec<Line>, moments: Vec<usize>) -> Evaluator<'m> {
+        let all: Vec<usize> = (0..lines.len()).collect();
+        let (lean, on_cpu) = LeanPlan::new(model, &lines, &all);
+        Evaluator { model, lines, gpu: None, lean, on_cpu, moments }
     }
 
     /// The lines evaluated.
@@ -322,7 +366,8 @@ impl<'m> Evaluator<'m> {
                         in_flight.push_back((next_first, got, poses));
                     }
                     None => {
-                        let batch = evaluate_cpu(self.model, &self.lines, &poses, got, &self.moments);
+                        let mut batch = Batch::zeros(got, self.lines.len(), self.moments.len());
+                        fill_cpu(self.model, &self.lines, &self.lean, &self.on_cpu, &poses, &self.moments, &mut batch);
                         sink(Chunk { first_pose: next_first, poses: &poses, batch })?;
                     }
                 }
@@ -346,7 +391,7 @@ impl<'m> Evaluator<'m> {
         let n_lines = self.lines.len();
         let n_m = self.moments.len();
         let mut batch = Batch::zeros(n_poses, n_lines, n_m);
-        fill_cpu(self.model, &self.lines, &self.on_cpu, poses, &self.moments, &mut batch);
+        fill_cpu(self.model, &self.lines, &self.lean, &self.on_cpu, poses, &self.moments, &mut batch);
         let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
         let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
         if out.n_poses != n_poses {

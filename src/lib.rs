@@ -25,6 +25,7 @@ pub mod frame;
 pub mod gpu;
 pub mod io;
 pub mod kinematics;
+pub mod lean;
 pub mod model;
 pub mod moment_arm;
 pub mod poses;

@@ -98,7 +98,7 @@ struct SweepArgs {
     /// per model coordinate, in the model's order, degrees).
     #[arg(long, value_name = "FILE", conflicts_with = "grid")]
     poses: Option<std::path::PathBuf>,
-    /// Where to evaluate: the best adapter (auto), the GPU or the CPU reference.
+    /// Where to evaluate: auto (a hardware GPU, else the CPU), the GPU or the CPU.
     #[arg(long, value_enum, default_value_t = SweepDevice::Auto)]
     device: SweepDevice,
     /// Output directory.
@@ -129,11 +129,12 @@ struct SweepArgs {
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum SweepDevice {
-    /// The GPU when one is found, else the CPU.
+    /// A hardware GPU when one is found, else the CPU (a software adapter only when
+    /// MUSCLEWRAP_BACKEND names its backend).
     Auto,
     /// The GPU, or an error.
     Gpu,
-    /// The CPU reference.
+    /// The CPU.
     Cpu,
 }
 

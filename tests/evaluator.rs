@@ -92,8 +92,9 @@ fn a_chunked_cpu_run_equals_one_batch() {
     let grid = ["elbow_flexion=0:140:1"];
     let Run { lengths: a, status: sa, flags: fa, poses, chunks, .. } = run_all(&m, DeviceChoice::Cpu, &grid, 7);
     assert!(chunks >= 20);
-    let moments: Vec<usize> = (0..m.coordinates.len()).collect();
-    let whole = evaluate_cpu(&m, &m.lines(), &poses, poses.len() / m.coordinates.len(), &moments);
+    let whole = run_all(&m, DeviceChoice::Cpu, &grid, 1 << 20);
+    assert_eq!(whole.chunks, 1);
+    assert_eq!(whole.poses, poses);
     assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));
 }
 

@@ -85,7 +85,11 @@ fn a_cpu_sweep_of_a_small_model_writes_files_that_match_the_library() {
         assert!((a - b).abs() < 1e-12);
     }
     let reference = evaluate_cpu(&m, &lines, &expect_poses, 29, &[0]);
-    assert_eq!(lengths, reference.lengths, "CPU lengths are the reference, bit for bit");
+    // The CPU path: the lean closed forms for the one-cylinder line (tests/lean.rs holds them
+    // to 1e-12), the reference itself for the others.
+    for (i, (a, b)) in lengths.iter().zip(&reference.lengths).enumerate() {
+        assert!((a - b).abs() <= 1e-12 * b.max(1.0), "eval {i}: {a} vs the reference's {b}");
+    }
     let (_, sshape, status_codes) = read_npy(&out.join("status.npy"));
     assert_eq!(sshape, [29, lines.len()]);
     assert_eq!(status_codes, reference.status.iter().map(|&s| s as f64).collect::<Vec<_>>());

@@ -1,0 +1,68 @@
+//! The lean CPU path (`musclewrap::lean`), which the Evaluator takes on the CPU for lines over
+//! one sphere or cylinder, held to the f64 reference line by line over whole sweeps: the K2
+//! shoulder, the test arm and the benchmark's synthetic hinges. Tolerance: 1e-12 of the length
+//! (the two compute the same closed form in a different order); status and flags equal except
+//! within 1e-9 of a wrap onset, where the lengths agree anyway.
+
+use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
+use musclewrap::model::{file, Model};
+use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+
+fn cpu_run(m: &Model, grid: &[&str]) -> (Vec<f64>, Vec<u8>, Vec<u8>, Vec<f64>) {
+    let axes = grid.iter().map(|g| parse_grid_arg(m, g).unwrap()).collect();
+    let mut source = PoseSource::Grid(Grid::new(m, axes));
+    let mut ev = Evaluator::new(m, m.lines(), DeviceChoice::Cpu, 97, &[]).unwrap();
+    let (mut l, mut s, mut f, mut p) = (vec![], vec![], vec![], vec![]);
+    ev.run(&mut source, 97, |c| {
+        l.extend(&c.batch.lengths);
+        s.extend(&c.batch.status);
+        f.extend(&c.batch.flags);
+        p.extend_from_slice(c.poses);
+        Ok(())
+    })
+    .unwrap();
+    (l, s, f, p)
+}
+
+/// Returns (evaluations compared, wrapped among them).
+fn compare(m: &Model, grid: &[&str]) -> (usize, usize) {
+    let (lengths, status, flags, poses) = cpu_run(m, grid);
+    let lines = m.lines();
+    let n_poses = poses.len() / m.coordinates.len().max(1);
+    let reference = evaluate_cpu(m, &lines, &poses, n_poses, &[]);
+    let mut wrapped = 0;
+    for i in 0..lengths.len() {
+        let (a, b) = (lengths[i], reference.lengths[i]);
+        assert!(a.is_finite(), "{}: eval {i} is {a}", m.name);
+        let err = (a - b).abs();
+        if (status[i], flags[i]) != (reference.status[i], reference.flags[i]) {
+            assert!(err < 1e-9 * b.max(1.0), "{}: eval {i} status flips away from an onset ({a} vs {b})", m.name);
+            continue;
+        }
+        assert!(err <= 1e-12 * b.max(1.0), "{}: eval {i} (line {}): {a} vs {b}", m.name, i % lines.len());
+        wrapped += (status[i] == 1) as usize;
+    }
+    (lengths.len(), wrapped)
+}
+
+#[test]
+fn the_lean_path_matches_the_reference_over_the_k2_sweep() {
+    let m = file::k2_shoulder().unwrap();
+    let (n, wrapped) = compare(&m, &["gh_elevation=5:120:1", "gh_axial_rotation=-60:30:15"]);
+    eprintln!("K2: {n} evaluations, {wrapped} wrapped");
+    assert!(wrapped > n / 20);
+}
+
+#[test]
+fn the_lean_path_matches_the_reference_on_the_arm_and_the_synthetic_hinges() {
+    let arm = file::from_str(include_str!("data/arm.toml"), "arm.toml").unwrap();
+    compare(&arm, &["elbow_flexion=0:140:0.5", "elevation=10:90:20"]);
+    for kind in ["straight", "sphere", "cylinder"] {
+        let m = musclewrap::bench::synthetic_model(kind, 64).unwrap();
+        let (n, wrapped) = compare(&m, &["q=-180:180:0.5"]);
+        eprintln!("{kind}: {n} evaluations, {wrapped} wrapped");
+        if kind != "straight" {
+            assert!(wrapped > n / 10 && wrapped < n, "{kind}: {wrapped} of {n}");
+        }
+    }
+}

@@ -1,8 +1,10 @@
 //! The f64 CPU reference, one obstacle set at a time: ns per evaluation, including the
 //! transform of the bounding points into the obstacle frame and of the via points back.
-//! Seeded inputs, drawn so that about half of the paths wrap.
+//! Seeded inputs, drawn so that about half of the paths wrap. Beside it, the lean path of the
+//! CPU batch (lengths and status only) on the same kind of input.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use musclewrap::lean::{cylinder_lengths, sphere_lengths, Endpoints, Lengths};
 use musclewrap::{CappedCylinder, Cylinder, DoubleCylinder, Frame, ObstacleSet, Sphere, Status};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use rand::{Rng, SeedableRng};
@@ -59,6 +61,31 @@ fn bench(c: &mut Criterion) {
                     total += set.wrap_finite(black_box(p), black_box(s)).length;
                 }
                 total
+            })
+        });
+    }
+    group.finish();
+
+    // The lean path (`musclewrap::lean`, lengths and status only) on the same kind of cases:
+    // P and S transformed into the obstacle frame, then the vectorised closed form.
+    let mut group = c.benchmark_group("lean_f64_1_thread");
+    group.throughput(Throughput::Elements(N as u64));
+    for sphere in [true, false] {
+        let input = cases(&mut rng);
+        let mut points = Endpoints::default();
+        points.resize(N);
+        let mut out = Lengths::default();
+        group.bench_function(if sphere { "sphere" } else { "cylinder" }, |b| {
+            b.iter(|| {
+                for (i, (p, s)) in input.iter().enumerate() {
+                    points.set(i, &f.to_local(black_box(p)), &f.to_local(black_box(s)), 1.0);
+                }
+                if sphere {
+                    sphere_lengths(&points, &mut out);
+                } else {
+                    cylinder_lengths(&points, &mut out);
+                }
+                out.length.iter().sum::<f64>()
             })
         });
     }

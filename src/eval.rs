@@ -8,19 +8,17 @@ use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::{AdapterSummary, GpuContext};
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
 use crate::lean::{self, LeanPlan};
 use crate::model::{Line, Model};
 use crate::moment_arm::{coordinate_motions, moment_arms, moment_arms_placed};
 use crate::poses::PoseSource;
-use crate::wrap::Status;
+use crate::wrap::{ObstacleSet, Status};
 
 /// Bits of the per-(pose, line) flags byte (`flags.npy`).
 pub mod flags {
     /// A straight piece of the path cuts an obstacle's solid (see `WrapResult::pierces`).
     pub const PIERCES: u8 = 1;
-    /// The line passes an obstacle that has no wrapping yet (the ellipsoid): evaluated straight.
-    pub const UNWRAPPED_OBSTACLE: u8 = 2;
     /// An iterative obstacle set's solve did not converge.
     pub const NOT_CONVERGED: u8 = 4;
     /// The capped cylinder's decision tree had no valid answer; the fall-back path was used.
@@ -65,15 +63,11 @@ pub fn evaluate_line(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) ->
 
 /// [`evaluate_line`] with the pose's obstacles already placed ([`place_obstacles`]), as batch
 /// evaluation calls it once per pose for all lines.
-pub fn evaluate_line_placed(line: &Line, q: &[f64], frames: &[Frame], placed: &[PlacedObstacle]) -> LineResult {
+pub fn evaluate_line_placed(line: &Line, q: &[f64], frames: &[Frame], placed: &[ObstacleSet]) -> LineResult {
     let mut r = LineResult { length: 0.0, status: Status::Straight, flags: 0 };
     visit_pieces(line, q, frames, placed, |piece| match piece {
         Piece::Straight(a, b) => r.length += (b.x - a.x).norm(),
-        Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p, s, .. } => {
-            r.length += (s.x - p.x).norm();
-            r.flags |= flags::UNWRAPPED_OBSTACLE;
-        }
-        Piece::Wrap { placed: PlacedObstacle::Set(set), p, s, .. } => {
+        Piece::Wrap { placed: set, p, s, .. } => {
             let w = set.wrap_finite(&p.x, &s.x);
             r.length += w.length;
             r.status = match (r.status, w.status) {
@@ -297,6 +291,30 @@ impl<'m> Evaluator<'m> {
             Err(e) => return Err(e),
         };
         let (lean, on_cpu) = LeanPlan::new(model, &lines, &on_cpu);
+        if !on_cpu.is_empty() {
+            let conditional = |l: &Line| {
+                l.elements.iter().any(|e| matches!(e, crate::model::LineElement::Point(p) if p.condition.is_some()))
+            };
+            let mut kinds: Vec<String> =
+                on_cpu
+                    .iter()
+                    .map(|&l| {
+                        if conditional(&lines[l]) {
+                            "conditional via point".into()
+                        } else {
+                            lines[l].obstacle_set(model)
+                        }
+                    })
+                    .collect();
+            kinds.sort();
+            kinds.dedup();
+            eprintln!(
+                "musclewrap: {} of {} lines have no GPU kernel ({}): they run on the CPU reference",
+                on_cpu.len(),
+                lines.len(),
+                kinds.join(", ")
+            );
+        }
         Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), lean, on_cpu, moments })
     }
 

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::frame::Frame;
 use crate::model::{Joint, Line, LineElement, Model, ObstacleShape};
-use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Sphere};
+use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Sphere};
 
 /// The rotation R(q) of a joint at pose `q` (radians, all of the model's coordinates).
 pub fn joint_rotation(joint: &Joint, q: &[f64]) -> Matrix3<f64> {
@@ -45,44 +45,30 @@ pub fn body_frames(model: &Model, q: &[f64]) -> Vec<Frame> {
     frames
 }
 
-/// An obstacle placed in the root frame at one pose.
-#[derive(Clone, Debug)]
-pub enum PlacedObstacle {
-    /// One of Garner & Pandy's obstacle sets, ready to wrap.
-    Set(ObstacleSet),
-    /// An ellipsoid, which has no wrapping yet: the line is evaluated straight and flagged.
-    Ellipsoid {
-        /// Semi-axes.
-        radii: Vector3<f64>,
-        /// Frame in the root frame.
-        frame: Frame,
-    },
-}
-
 /// The obstacle `index` of `model` in the root frame, given the body frames at a pose.
 /// Radii and frames were validated when the model was loaded.
-pub fn place_obstacle(model: &Model, index: usize, frames: &[Frame]) -> PlacedObstacle {
+pub fn place_obstacle(model: &Model, index: usize, frames: &[Frame]) -> ObstacleSet {
     let o = &model.obstacles[index];
     let f = &frames[o.body];
     let ok = "validated when the model was loaded";
     match &o.shape {
         ObstacleShape::Sphere { radius, frame } => {
-            PlacedObstacle::Set(ObstacleSet::Sphere(Sphere::new(&o.name, *radius, f.compose(frame)).expect(ok)))
+            ObstacleSet::Sphere(Sphere::new(&o.name, *radius, f.compose(frame)).expect(ok))
         }
         ObstacleShape::Cylinder { radius, frame } => {
-            PlacedObstacle::Set(ObstacleSet::Cylinder(Cylinder::new(&o.name, *radius, f.compose(frame)).expect(ok)))
+            ObstacleSet::Cylinder(Cylinder::new(&o.name, *radius, f.compose(frame)).expect(ok))
         }
-        ObstacleShape::CappedCylinder { radius, frame } => PlacedObstacle::Set(ObstacleSet::CappedCylinder(
-            CappedCylinder::new(&o.name, *radius, f.compose(frame)).expect(ok),
-        )),
+        ObstacleShape::CappedCylinder { radius, frame } => {
+            ObstacleSet::CappedCylinder(CappedCylinder::new(&o.name, *radius, f.compose(frame)).expect(ok))
+        }
         ObstacleShape::DoubleCylinder { u_body, u_radius, u_frame, v_body, v_radius, v_frame } => {
-            PlacedObstacle::Set(ObstacleSet::DoubleCylinder(DoubleCylinder {
+            ObstacleSet::DoubleCylinder(DoubleCylinder {
                 u: Cylinder::new(&o.name, *u_radius, frames[*u_body].compose(u_frame)).expect(ok),
                 v: Cylinder::new(&o.name, *v_radius, frames[*v_body].compose(v_frame)).expect(ok),
-            }))
+            })
         }
         ObstacleShape::Ellipsoid { radii, frame } => {
-            PlacedObstacle::Ellipsoid { radii: *radii, frame: f.compose(frame) }
+            ObstacleSet::Ellipsoid(Ellipsoid::new(&o.name, *radii, f.compose(frame)).expect(ok))
         }
     }
 }
@@ -108,7 +94,7 @@ pub enum Piece {
         /// Index into [`Model::obstacles`].
         obstacle: usize,
         /// The obstacle in the root frame.
-        placed: PlacedObstacle,
+        placed: ObstacleSet,
         /// Bounding-fixed via point before it.
         p: Anchor,
         /// Bounding-fixed via point after it.
@@ -126,14 +112,14 @@ pub fn line_pieces(model: &Model, line: &Line, q: &[f64], frames: &[Frame]) -> V
 }
 
 /// Every obstacle of `model` in the root frame, given the body frames at a pose.
-pub fn place_obstacles(model: &Model, frames: &[Frame]) -> Vec<PlacedObstacle> {
+pub fn place_obstacles(model: &Model, frames: &[Frame]) -> Vec<ObstacleSet> {
     (0..model.obstacles.len()).map(|o| place_obstacle(model, o, frames)).collect()
 }
 
 /// Calls `f` with each piece of `line` at pose `q`, in order, with the obstacles already placed
 /// for this pose (`placed`, from [`place_obstacles`]); the allocation-free form of
 /// [`line_pieces`] that batch evaluation uses.
-pub fn visit_pieces(line: &Line, q: &[f64], frames: &[Frame], placed: &[PlacedObstacle], mut f: impl FnMut(Piece)) {
+pub fn visit_pieces(line: &Line, q: &[f64], frames: &[Frame], placed: &[ObstacleSet], mut f: impl FnMut(Piece)) {
     let mut last: Option<Anchor> = None;
     let mut pending: Option<usize> = None;
     for e in &line.elements {
@@ -143,7 +129,7 @@ pub fn visit_pieces(line: &Line, q: &[f64], frames: &[Frame], placed: &[PlacedOb
                 let here = Anchor { x: frames[p.body].to_parent(&p.point), body: p.body };
                 if let Some(prev) = last {
                     f(match pending.take() {
-                        Some(obstacle) => Piece::Wrap { obstacle, placed: placed[obstacle].clone(), p: prev, s: here },
+                        Some(obstacle) => Piece::Wrap { obstacle, placed: placed[obstacle], p: prev, s: here },
                         None => Piece::Straight(prev, here),
                     });
                 }
@@ -168,11 +154,11 @@ pub fn bounding_points_in_obstacle_frames(
             Piece::Straight(..) => None,
             Piece::Wrap { obstacle, placed, p, s } => {
                 let (fp, fs) = match &placed {
-                    PlacedObstacle::Set(ObstacleSet::Sphere(o)) => (*o.frame(), *o.frame()),
-                    PlacedObstacle::Set(ObstacleSet::Cylinder(o)) => (*o.frame(), *o.frame()),
-                    PlacedObstacle::Set(ObstacleSet::CappedCylinder(o)) => (*o.frame(), *o.frame()),
-                    PlacedObstacle::Set(ObstacleSet::DoubleCylinder(o)) => (*o.u.frame(), *o.v.frame()),
-                    PlacedObstacle::Ellipsoid { frame, .. } => (*frame, *frame),
+                    ObstacleSet::Sphere(o) => (*o.frame(), *o.frame()),
+                    ObstacleSet::Cylinder(o) => (*o.frame(), *o.frame()),
+                    ObstacleSet::CappedCylinder(o) => (*o.frame(), *o.frame()),
+                    ObstacleSet::DoubleCylinder(o) => (*o.u.frame(), *o.v.frame()),
+                    ObstacleSet::Ellipsoid(o) => (*o.frame(), *o.frame()),
                 };
                 Some((obstacle, fp.to_local(&p.x), fs.to_local(&s.x)))
             }

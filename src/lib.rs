@@ -35,4 +35,4 @@ pub mod wrap;
 pub use error::{Error, Result};
 pub use frame::Frame;
 pub use model::Model;
-pub use wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Solve, Sphere, Status, WrapResult};
+pub use wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Solve, Sphere, Status, WrapResult};

@@ -13,9 +13,9 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::eval::evaluate_line;
 use crate::frame::Frame;
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece, PlacedObstacle};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
 use crate::model::{Joint, Line, Model, ObstacleShape};
-use crate::wrap::{Status, WrapResult};
+use crate::wrap::{ObstacleSet, Status, WrapResult};
 
 /// The instantaneous motion a coordinate gives its body and every body below it: rotation
 /// about `axis` through `centre`, both in the root frame.
@@ -130,7 +130,7 @@ pub fn moment_arms_placed(
     line: &Line,
     q: &[f64],
     frames: &[Frame],
-    placed: &[PlacedObstacle],
+    placed: &[ObstacleSet],
     motions: &[CoordinateMotion],
     coordinates: &[usize],
 ) -> Vec<f64> {
@@ -148,10 +148,8 @@ pub fn moment_arms_placed(
         }
     };
     visit_pieces(line, q, frames, placed, |piece| match piece {
-        Piece::Straight(a, b) | Piece::Wrap { placed: PlacedObstacle::Ellipsoid { .. }, p: a, s: b, .. } => {
-            add(&a.x, a.body, &b.x, b.body)
-        }
-        Piece::Wrap { obstacle, placed: PlacedObstacle::Set(set), p, s } => {
+        Piece::Straight(a, b) => add(&a.x, a.body, &b.x, b.body),
+        Piece::Wrap { obstacle, placed: set, p, s } => {
             let w = set.wrap_finite(&p.x, &s.x);
             let points = w.points();
             let bodies = point_bodies(model, obstacle, &w, p.body, s.body);

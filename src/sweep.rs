@@ -61,7 +61,7 @@ pub struct SweepReport {
     pub lines: usize,
     /// Wall time of the evaluation and writing, seconds.
     pub seconds: f64,
-    /// The adapter, or "CPU reference".
+    /// The adapter, or "CPU (f64)".
     pub adapter: String,
     /// Check: samples compared, failures beyond tolerance, near-threshold status flips.
     pub check: CheckStats,
@@ -191,7 +191,7 @@ pub fn run(
     let mut evaluator = Evaluator::new(model, lines.clone(), opts.device, opts.chunk_poses, &swept)?;
     let on_gpu = evaluator.on_gpu();
     let any_gpu = on_gpu.iter().any(|&g| g);
-    let adapter = evaluator.adapter().map_or("CPU reference (f64)".to_string(), |a| a.to_string());
+    let adapter = evaluator.adapter().map_or("CPU (f64)".to_string(), |a| a.to_string());
 
     let write_lines_csv = || -> Result<PathBuf> {
         let mut csv = String::from("line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body\n");
@@ -406,7 +406,7 @@ pub fn run(
         "muscle_flags": model.muscles.iter().filter_map(|m| m.flag.as_ref().map(|f| json!({"muscle": m.name, "flag": f}))).collect::<Vec<_>>(),
         "lengths_dtype": if any_gpu { "float32" } else { "float64" },
         "status_codes": {"0": "straight", "1": "wrapped", "2": "inside"},
-        "flag_bits": {"1": "pierces: a straight piece cuts an obstacle", "2": "unwrapped obstacle (ellipsoid, no wrapping yet): evaluated straight", "4": "an iterative solve did not converge", "8": "capped cylinder fall-back path"},
+        "flag_bits": {"1": "pierces: a straight piece cuts an obstacle", "4": "an iterative solve did not converge", "8": "capped cylinder fall-back path"},
         "seconds": {"setup": setup_seconds, "evaluate_and_write": eval_seconds, "check": check_seconds, "plots": plot_seconds},
         "evaluations_per_second": evaluations as f64 / eval_seconds.max(1e-9),
         "check": {

@@ -30,7 +30,7 @@ fn shipped_cases_evaluate_in_order_with_every_field() {
     let (ok, lines) = eval(&input);
     assert!(ok);
     let ids: Vec<_> = lines.iter().map(|l| l["id"].as_str().unwrap().to_string()).collect();
-    assert_eq!(ids, ["sphere-wraps", "cylinder-ccw", "cylinder-cw-over-the-top", "double", "capped"]);
+    assert_eq!(ids, ["sphere-wraps", "cylinder-ccw", "cylinder-cw-over-the-top", "double", "capped", "ellipsoid"]);
     for l in &lines {
         let points = l["points"].as_array().unwrap();
         let segments = l["segments"].as_array().unwrap();
@@ -44,6 +44,8 @@ fn shipped_cases_evaluate_in_order_with_every_field() {
     assert_eq!(lines[3]["converged"], true);
     assert!(lines[3]["iterations"].as_u64().is_some());
     assert_eq!(lines[4]["fallback"], false);
+    assert_eq!(lines[5]["converged"], true);
+    assert!(lines[5]["iterations"].as_u64().unwrap() > 0);
     assert!(lines[0].get("iterations").is_none(), "closed-form sets carry no iteration count");
 }
 
@@ -56,11 +58,12 @@ fn a_bad_line_gets_an_error_line_and_the_run_goes_on() {
         "{\"id\": \"x\", \"obstacle\": {\"type\": \"torus\", \"radius\": 1}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
         "{\"id\": \"y\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1, \"frame\": {\"z\": [0, 0, 2]}}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
         "{\"id\": \"z\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1}, \"p\": [2, 0], \"s\": [-2, 0, 0]}\n",
+        "{\"id\": \"e\", \"obstacle\": {\"type\": \"ellipsoid\", \"radii\": [1, 0, 1]}, \"p\": [2, 0, 0], \"s\": [-2, 0, 0]}\n",
         "{\"id\": \"ok\", \"obstacle\": {\"type\": \"cylinder\", \"radius\": 1}, \"p\": [0.5, 0, 0], \"s\": [-2, 0, 0]}\n",
     );
     let (ok, lines) = eval(input);
     assert!(!ok, "exit code must be non-zero when a line failed");
-    assert_eq!(lines.len(), 6);
+    assert_eq!(lines.len(), 7);
     let err = |i: usize| lines[i]["error"].as_str().unwrap().to_string();
     assert_eq!(lines[0]["id"], 7);
     assert!(err(0).contains("obstacle.radius = 0"), "{}", err(0));
@@ -68,8 +71,9 @@ fn a_bad_line_gets_an_error_line_and_the_run_goes_on() {
     assert!(err(2).contains("obstacle.type = torus"), "{}", err(2));
     assert!(err(3).contains("obstacle.frame.z"), "{}", err(3));
     assert!(err(4).contains("p = [2,0]"), "{}", err(4));
-    assert_eq!(lines[5]["status"], "inside");
-    assert_eq!(lines[5]["length"], 2.5);
+    assert!(err(5).contains("obstacle.radii[1] = 0"), "{}", err(5));
+    assert_eq!(lines[6]["status"], "inside");
+    assert_eq!(lines[6]["length"], 2.5);
 }
 
 #[test]

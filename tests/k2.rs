@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use musclewrap::eval::{evaluate_cpu, flags, DeviceChoice, Evaluator};
 use musclewrap::model::{file, Attachment, Model};
 use musclewrap::poses::{Grid, PoseSource};
+use nalgebra::Vector3;
 
 fn k2() -> Model {
     file::k2_shoulder().expect("the embedded K2 model loads")
@@ -122,8 +123,8 @@ fn k2_lines_start_and_end_on_the_right_bodies() {
 }
 
 /// Over the default sweep no line is ever inside an obstacle, no NaN, and every muscle Table 1
-/// says wraps does over part of the sweep (the serratus's ellipsoid has no wrapping yet: it is
-/// flagged, never silently straight). Prints the fraction of poses at which each muscle wraps.
+/// says wraps does over part of the sweep, every iterative solve converges. Prints the fraction of
+/// poses at which each muscle wraps.
 #[test]
 fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
     let m = k2();
@@ -140,9 +141,7 @@ fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
             let e = wraps.entry(name.clone()).or_default();
             e.0 += (batch.status[i] == 1) as usize;
             e.1 += 1;
-            if name == "serratus_anterior" {
-                assert!(batch.flags[i] & flags::UNWRAPPED_OBSTACLE != 0, "the serratus is flagged");
-            }
+            assert_eq!(batch.flags[i] & flags::NOT_CONVERGED, 0, "{name} line {l} pose {k}: a solve did not converge");
         }
     }
     for (name, (w, t)) in &wraps {
@@ -166,6 +165,7 @@ fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
         &["pectoralis_major_thoracic", "pectoralis_major_clavicular"],
         &["latissimus_dorsi"],
         &["teres_major"],
+        &["serratus_anterior"],
     ] {
         let f = frac(group);
         assert!(f > 0.0, "{group:?} never wraps over the default sweep");
@@ -225,4 +225,68 @@ fn k2_sweep_on_the_gpu_matches_the_reference() {
     }
     eprintln!("K2 on the GPU: {} evaluations, {flips} status flips at onset, worst relative length error {worst:.2e}, worst moment arm error {worst_arm:.2e} mm", got.len());
     assert!(flips * 100 < got.len());
+}
+
+/// The serratus anterior over the thorax ellipsoid as the scapula moves (each AC and SC
+/// coordinate over its whole range, 0.25 degree steps, the others at their defaults): finite,
+/// converged, `inside` exactly where the insertion has gone into the thorax (at the ends of the
+/// assumed AC and SC ranges), no jump elsewhere (each step's change of length within a few times
+/// its neighbours'), and the analytic moment arms equal to central differences.
+#[test]
+fn k2_serratus_lines_are_smooth_as_the_scapula_moves() {
+    let m = k2();
+    let lines: Vec<_> = m.lines().into_iter().filter(|l| m.muscles[l.muscle].name == "serratus_anterior").collect();
+    let (mut wrapped, mut inside, mut total) = (0, 0, 0);
+    let thorax = m.obstacles.iter().position(|o| o.name == "thorax_ellipsoid").unwrap();
+    for name in ["ac_protraction", "ac_downward_rotation", "ac_posterior_tilt", "sc_protraction", "sc_depression"] {
+        let c = m.coordinate(name).unwrap();
+        let (lo, hi) = (m.coordinates[c].min, m.coordinates[c].max);
+        let n = ((hi - lo).to_degrees() / 0.25).round() as usize;
+        let steps: Vec<f64> = (0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect();
+        let mut q: Vec<f64> = m.coordinates.iter().map(|x| x.default).collect();
+        for (l, line) in lines.iter().enumerate() {
+            let mut lengths = Vec::new();
+            for &v in &steps {
+                q[c] = v;
+                let frames = musclewrap::kinematics::body_frames(&m, &q);
+                let r = musclewrap::eval::evaluate_line(&m, line, &q, &frames);
+                let at = format!("{name} = {:.2} deg, line {l}", v.to_degrees());
+                assert!(r.length.is_finite(), "{at}");
+                assert_eq!(r.flags & flags::NOT_CONVERGED, 0, "{at}: not converged");
+                let (_, p, s) = musclewrap::kinematics::bounding_points_in_obstacle_frames(&m, line, &q)
+                    .into_iter()
+                    .find(|b| b.0 == thorax)
+                    .unwrap();
+                let radii = Vector3::new(153.0, 404.2, 130.0);
+                let deep = |x: &Vector3<f64>| x.component_div(&radii).norm() < 1.0 - 1e-9;
+                assert_eq!(r.status == musclewrap::Status::Inside, deep(&p) || deep(&s), "{at}");
+                wrapped += (r.status == musclewrap::Status::Wrapped) as usize;
+                inside += (r.status == musclewrap::Status::Inside) as usize;
+                total += 1;
+                lengths.push((r.length, r.status));
+            }
+            let d: Vec<f64> = lengths.windows(2).map(|w| w[1].0 - w[0].0).collect();
+            let largest = d.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            for k in 1..d.len() - 1 {
+                if lengths[k - 1..k + 3].iter().any(|x| x.1 == musclewrap::Status::Inside) {
+                    continue;
+                }
+                let around = d[k - 1].abs().max(d[k + 1].abs());
+                assert!(
+                    d[k].abs() <= 3.0 * around + 1e-3 * largest,
+                    "{name} line {l}: a jump of {} mm at {:.2} deg",
+                    d[k],
+                    steps[k].to_degrees()
+                );
+            }
+            q[c] = 0.5 * (lo + hi);
+            let frames = musclewrap::kinematics::body_frames(&m, &q);
+            let a = musclewrap::moment_arm::moment_arms(&m, line, &q, &frames, &[c])[0];
+            let f = musclewrap::moment_arm::moment_arms_fd(&m, line, &q, &[c], 1e-5)[0];
+            assert!((a - f).abs() < 1e-3 * a.abs().max(1.0), "{name} line {l}: analytic {a} vs differences {f}");
+            q[c] = m.coordinates[c].default;
+        }
+    }
+    eprintln!("serratus: {wrapped} of {total} line-poses wrapped, {inside} inside");
+    assert!(wrapped > total / 2);
 }

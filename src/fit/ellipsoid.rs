@@ -33,6 +33,12 @@ fn f(p: &Vector3<f64>, a: &Vector3<f64>, mu: f64) -> f64 {
 /// The signed distance from `p` (relative to the centre) to the ellipsoid with semi-axes `a`:
 /// positive outside. `None` if the solve fails (it does not for positive semi-axes).
 pub fn distance(p: &Vector3<f64>, a: &Vector3<f64>) -> Option<f64> {
+    nearest_point(p, a).map(|(_, d)| d)
+}
+
+/// The point of the ellipsoid with semi-axes `a` nearest `p` (both relative to the centre), and
+/// the signed distance to it (positive outside).
+pub fn nearest_point(p: &Vector3<f64>, a: &Vector3<f64>) -> Option<(Vector3<f64>, f64)> {
     let amin = a.min();
     // On (−a_min²/2, ∞) F falls from +∞ to −1 (when p has a component along the smallest axis).
     let start = -amin * amin / 2.0 * (1.0 - 1e-12);
@@ -50,8 +56,8 @@ pub fn distance(p: &Vector3<f64>, a: &Vector3<f64>) -> Option<f64> {
         let k = (0..3).min_by(|&i, &j| a[i].total_cmp(&a[j])).unwrap_or(0);
         let mut x = nearest(p, a, start);
         let rest: f64 = (0..3).filter(|&j| j != k).map(|j| (x[j] / a[j]).powi(2)).sum();
-        x[k] = a[k] * (1.0 - rest).max(0.0).sqrt();
-        return Some(-(p - x).norm());
+        x[k] = a[k] * (1.0 - rest).max(0.0).sqrt() * if p[k] < 0.0 { -1.0 } else { 1.0 };
+        return Some((x, -(p - x).norm()));
     }
     let mut lo = start;
     let mut mu = 0.5 * (lo + hi);
@@ -71,7 +77,7 @@ pub fn distance(p: &Vector3<f64>, a: &Vector3<f64>) -> Option<f64> {
         }
     }
     let x = nearest(p, a, mu);
-    Some((p - x).norm() * mu.signum())
+    Some((x, (p - x).norm() * mu.signum()))
 }
 
 /// (C2) solved for the nearest point: x' = a² p / (a² + 2μ), component by component.

@@ -6,7 +6,7 @@ use serde_json::{json, Map, Value};
 
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, ObstacleSet, Sphere, WrapResult};
+use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Sphere, WrapResult};
 
 /// One parsed case: an obstacle set and its two bounding points, in the case frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,11 +114,16 @@ fn parse_obstacle(v: &Value) -> Result<ObstacleSet> {
             };
             ObstacleSet::DoubleCylinder(DoubleCylinder { u: cyl("u")?, v: cyl("v")? })
         }
+        "ellipsoid" => ObstacleSet::Ellipsoid(Ellipsoid::new(
+            "obstacle",
+            vec3(field(obj, "radii", "obstacle.radii")?, "obstacle.radii")?,
+            frame()?,
+        )?),
         other => {
             return Err(Error::invalid(
                 "obstacle.type",
                 other,
-                "unknown obstacle set (expected sphere, cylinder, double_cylinder, capped_cylinder)",
+                "unknown obstacle set (expected sphere, cylinder, double_cylinder, capped_cylinder, ellipsoid)",
             ))
         }
     })

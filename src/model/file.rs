@@ -7,7 +7,8 @@ use nalgebra::{Matrix3, Unit, Vector3};
 use serde::Deserialize;
 
 use super::{
-    Attachment, Axis, Body, Coordinate, GridAxis, Joint, Model, Muscle, Obstacle, ObstacleShape, PathElement, Units,
+    Attachment, Axis, Body, Coordinate, GridAxis, Joint, LiftOff, Model, Muscle, Obstacle, ObstacleShape, PathElement,
+    Units,
 };
 use crate::error::{Error, Result};
 use crate::frame::Frame;
@@ -140,6 +141,14 @@ struct RawMuscle {
     #[serde(default)]
     path: Vec<RawPathElement>,
     flag: Option<String>,
+    lift_off: Option<RawLiftOff>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLiftOff {
+    obstacle: String,
+    clearance: f64,
 }
 
 #[derive(Deserialize)]
@@ -471,7 +480,53 @@ impl Builder<'_> {
                     }
                 }
             }
-            muscles.push(Muscle { name: m.name.clone(), origin, insertion, lines, t_map, path, flag: m.flag.clone() });
+            let lift_off = match &m.lift_off {
+                None => None,
+                Some(l) => {
+                    let o = obstacles.iter().position(|x| x.name == l.obstacle).ok_or_else(|| {
+                        self.err(&table, "lift_off.obstacle", format!("unknown obstacle \"{}\"", l.obstacle))
+                    })?;
+                    if !matches!(obstacles[o].shape, ObstacleShape::Ellipsoid { .. }) {
+                        return Err(self.err(
+                            &table,
+                            "lift_off.obstacle",
+                            format!(
+                                "\"{}\" is a {}: only an ellipsoid's surface is lifted off",
+                                l.obstacle,
+                                obstacles[o].kind()
+                            ),
+                        ));
+                    }
+                    if !(l.clearance.is_finite() && l.clearance >= 0.0) {
+                        return Err(self.err(
+                            &table,
+                            "lift_off.clearance",
+                            format!("{}: must be a finite number >= 0", l.clearance),
+                        ));
+                    }
+                    if origin.body() != obstacles[o].body && insertion.body() != obstacles[o].body {
+                        return Err(self.err(
+                            &table,
+                            "lift_off.obstacle",
+                            format!(
+                                "\"{}\" is on neither the origin's nor the insertion's body: there is nothing to lift",
+                                l.obstacle
+                            ),
+                        ));
+                    }
+                    Some(LiftOff { obstacle: o, clearance: l.clearance })
+                }
+            };
+            muscles.push(Muscle {
+                name: m.name.clone(),
+                origin,
+                insertion,
+                lines,
+                t_map,
+                path,
+                flag: m.flag.clone(),
+                lift_off,
+            });
         }
 
         let mut model = Model {

@@ -307,6 +307,21 @@ pub struct Muscle {
     pub path: Vec<PathElement>,
     /// A note carried to the outputs.
     pub flag: Option<String>,
+    /// Attachment points moved off an obstacle's surface ([`LiftOff`]).
+    pub lift_off: Option<LiftOff>,
+}
+
+/// Bounding-fixed points lifted off a bone, as Garner & Pandy place them: each line's origin and
+/// insertion point on the obstacle's body that lies inside the obstacle or closer than
+/// `clearance` to its surface is moved out along the surface normal through its nearest surface
+/// point, to `clearance` outside. The obstacle is an ellipsoid on the same body, so the move is
+/// made once, when the lines are built.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiftOff {
+    /// Index into [`Model::obstacles`] (an ellipsoid).
+    pub obstacle: usize,
+    /// Distance outside the surface, in the model's unit.
+    pub clearance: f64,
 }
 
 /// One axis of a grid sweep: a coordinate and its values (radians).
@@ -334,7 +349,34 @@ impl Model {
         self.muscles
             .iter()
             .enumerate()
-            .flat_map(|(m, muscle)| (0..muscle.lines).map(move |k| Line::new(m, muscle, k)))
+            .flat_map(|(m, muscle)| {
+                (0..muscle.lines).map(move |k| {
+                    let mut line = Line::new(m, muscle, k);
+                    if let Some(lift) = &muscle.lift_off {
+                        self.lift_off(&mut line, lift);
+                    }
+                    line
+                })
+            })
             .collect()
+    }
+
+    /// Applies `lift` to the end points of `line` ([`LiftOff`]).
+    fn lift_off(&self, line: &mut Line, lift: &LiftOff) {
+        let o = &self.obstacles[lift.obstacle];
+        let ObstacleShape::Ellipsoid { radii, frame } = &o.shape else { return };
+        let last = line.elements.len() - 1;
+        for i in [0, last] {
+            let LineElement::Point(p) = &mut line.elements[i] else { continue };
+            if p.body != o.body {
+                continue;
+            }
+            let q = frame.to_local(&p.point);
+            let Some((x, d)) = crate::fit::ellipsoid::nearest_point(&q, radii) else { continue };
+            if d < lift.clearance {
+                let n = x.component_div(&radii.component_mul(radii)).normalize();
+                p.point = frame.to_parent(&(x + n * lift.clearance));
+            }
+        }
     }
 }

@@ -9,6 +9,7 @@
 pub mod capped_cylinder;
 pub mod cylinder;
 pub mod double_cylinder;
+pub mod ellipsoid;
 pub mod sphere;
 pub mod tangency;
 
@@ -235,7 +236,40 @@ impl CappedCylinder {
     }
 }
 
-/// One of Garner & Pandy's four obstacle sets, placed in a parent frame.
+/// An ellipsoid (van der Helm et al. 1992, the thorax): centre at its frame's origin, semi-axes
+/// along its frame's x, y and z, each > 0. Wrapped by geodesic shooting ([`ellipsoid`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ellipsoid {
+    radii: Vector3<f64>,
+    frame: Frame,
+}
+
+impl Ellipsoid {
+    /// An ellipsoid of the given semi-axes; `field` names it in errors.
+    pub fn new(field: &str, radii: Vector3<f64>, frame: Frame) -> Result<Ellipsoid> {
+        for (i, r) in radii.iter().enumerate() {
+            if !(r.is_finite() && *r > 0.0) {
+                return Err(Error::invalid(
+                    format!("{field}.radii[{i}]"),
+                    r,
+                    "a semi-axis must be a positive finite number",
+                ));
+            }
+        }
+        Ok(Ellipsoid { radii, frame })
+    }
+    /// Semi-axes along the frame's x, y and z.
+    pub fn radii(&self) -> &Vector3<f64> {
+        &self.radii
+    }
+    /// Frame: origin at the centre.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// One of Garner & Pandy's four obstacle sets, or van der Helm's ellipsoid, placed in a parent
+/// frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ObstacleSet {
     /// Appendix C.
@@ -246,16 +280,20 @@ pub enum ObstacleSet {
     DoubleCylinder(DoubleCylinder),
     /// Appendix F.
     CappedCylinder(CappedCylinder),
+    /// van der Helm's thorax: geodesic shooting, no closed form.
+    Ellipsoid(Ellipsoid),
 }
 
 impl ObstacleSet {
-    /// The name used in files: `sphere`, `cylinder`, `double_cylinder`, `capped_cylinder`.
+    /// The name used in files: `sphere`, `cylinder`, `double_cylinder`, `capped_cylinder`,
+    /// `ellipsoid`.
     pub fn kind(&self) -> &'static str {
         match self {
             ObstacleSet::Sphere(_) => "sphere",
             ObstacleSet::Cylinder(_) => "cylinder",
             ObstacleSet::DoubleCylinder(_) => "double_cylinder",
             ObstacleSet::CappedCylinder(_) => "capped_cylinder",
+            ObstacleSet::Ellipsoid(_) => "ellipsoid",
         }
     }
 
@@ -284,6 +322,10 @@ impl ObstacleSet {
                 let f = &o.frame;
                 capped_cylinder::wrap_capped_cylinder(o.radius, f.to_local(p), f.to_local(s))
                     .map_points(|x| f.to_parent(x))
+            }
+            ObstacleSet::Ellipsoid(o) => {
+                let f = &o.frame;
+                ellipsoid::wrap_ellipsoid(o.radii, f.to_local(p), f.to_local(s)).map_points(|x| f.to_parent(x))
             }
         }
     }

@@ -204,3 +204,61 @@ fn csv_and_npy_pose_files_read_in_chunks() {
     assert_eq!(out, expect);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A two-body model whose muscle starts inside an ellipsoid on its origin's body.
+const LIFT: &str = r#"
+[model]
+name = "lift"
+units = "m"
+[[body]]
+name = "trunk"
+[[body]]
+name = "arm"
+parent = "trunk"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q", default = 0.0, min = -90.0, max = 90.0 } ]
+[[obstacle]]
+name = "egg"
+body = "trunk"
+type = "ellipsoid"
+radii = [0.1, 0.2, 0.15]
+frame = { origin = [0.0, -0.3, 0.0] }
+[[muscle]]
+name = "m"
+origin = { body = "trunk", point = [0.05, -0.3, 0.0] }
+insertion = { body = "arm", point = [0.3, 0.1, 0.0] }
+path = [ { obstacle = "egg" } ]
+lift_off = { obstacle = "egg", clearance = 0.002 }
+"#;
+
+#[test]
+fn lift_off_moves_points_inside_an_ellipsoid_to_the_clearance_outside() {
+    let m = file::from_str(LIFT, "lift.toml").unwrap();
+    let line = &m.lines()[0];
+    let q = m.default_pose();
+    let (_, p, s) = bounding_points_in_obstacle_frames(&m, line, &q)[0];
+    // The origin (0.05, 0, 0) in the egg's frame was inside: it now lies 2 mm outside, on the
+    // normal through its nearest surface point (0.1, 0, 0), at (0.102, 0, 0).
+    assert!((p - Vector3::new(0.102, 0.0, 0.0)).norm() < 1e-12, "{p:?}");
+    // The insertion is on the other body: not moved.
+    assert!((s - Vector3::new(0.3, 0.4, 0.0)).norm() < 1e-12, "{s:?}");
+    // A point already farther out than the clearance stays.
+    let far = file::from_str(&LIFT.replace("[0.05, -0.3, 0.0]", "[0.2, -0.3, 0.0]"), "lift.toml").unwrap();
+    let (_, p, _) = bounding_points_in_obstacle_frames(&far, &far.lines()[0], &q)[0];
+    assert!((p - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-15);
+    // Errors name the field.
+    let e = load_err(&LIFT.replace("lift_off = { obstacle = \"egg\"", "lift_off = { obstacle = \"eg\""));
+    assert!(e.contains("muscle \"m\": lift_off.obstacle: unknown obstacle \"eg\""), "{e}");
+    let e = load_err(&LIFT.replace("clearance = 0.002", "clearance = -1.0"));
+    assert!(e.contains("lift_off.clearance: -1: must be a finite number >= 0"), "{e}");
+    let e =
+        load_err(&LIFT.replace("type = \"ellipsoid\"\nradii = [0.1, 0.2, 0.15]", "type = \"sphere\"\nradius = 0.1"));
+    assert!(e.contains("lift_off.obstacle: \"egg\" is a sphere"), "{e}");
+    let e = load_err(
+        &LIFT
+            .replace("name = \"egg\"\nbody = \"trunk\"", "name = \"egg\"\nbody = \"arm\"")
+            .replace("origin = { body = \"trunk\"", "origin = { body = \"trunk\"")
+            .replace("insertion = { body = \"arm\"", "insertion = { body = \"trunk\""),
+    );
+    assert!(e.contains("is on neither"), "{e}");
+}

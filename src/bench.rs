@@ -1,8 +1,10 @@
 //! `musclewrap bench`: the same work on each path in turn, in one process, several repetitions,
-//! medians: the CPU reference on one thread, on all threads, and the GPU batch path (end to end:
-//! body frames computed on the CPU, uploaded, lengths read back). Workloads: lines of one kind
-//! each (straight, sphere, cylinder, double cylinder, capped cylinder) on a synthetic hinge, and
-//! a sweep of a whole model (the K2 shoulder by default).
+//! medians: the CPU path (the lean path for lines over one sphere or cylinder, the f64 reference
+//! for the rest) on one thread and on all threads, and the GPU batch path (end to end: body frames
+//! computed on the CPU, uploaded, lengths read back). Workloads: lines of one kind
+//! each (straight, sphere, cylinder, double cylinder, capped cylinder) on a synthetic hinge, a
+//! model's lines that have a GPU kernel, and a sweep of the whole model (the K2 shoulder by
+//! default).
 
 use std::time::Instant;
 
@@ -10,7 +12,7 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::eval::{DeviceChoice, Evaluator};
-use crate::model::{file, Model};
+use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
 
 /// One measured row of the table.
@@ -72,12 +74,12 @@ pub fn synthetic_model(kind: &str, n: usize) -> Result<Model> {
 /// swept coordinate (the model's `[sweep]`, or its first coordinate over its range).
 fn time_path(
     model: &Model,
+    lines: &[Line],
     evals: usize,
     reps: usize,
     device: DeviceChoice,
     threads: Option<usize>,
 ) -> Result<Vec<f64>> {
-    let lines = model.lines();
     let n_poses = (evals / lines.len().max(1)).max(1);
     let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
     let c = &model.coordinates[coordinate];
@@ -87,7 +89,7 @@ fn time_path(
         coordinate,
         values: (0..n_poses).map(|k| lo + (hi - lo) * k as f64 / (n_poses.max(2) - 1) as f64).collect(),
     };
-    let mut ev = Evaluator::new(model, lines, device, 1 << 16, &[])?;
+    let mut ev = Evaluator::new(model, lines.to_vec(), device, 1 << 16, &[])?;
     let pool = match threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -133,8 +135,9 @@ pub fn peak_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Runs every workload on every path. `evals` per repetition (the iterative sets take a tenth:
-/// they are 10-100 times slower per evaluation); `model` is the whole-model workload.
+/// Runs every workload on every path. `evals` per repetition (the iterative sets and the whole
+/// model take a tenth: they are 10-1000 times slower per evaluation); `model` is the whole-model
+/// workload.
 pub fn run(
     evals: usize,
     reps: usize,
@@ -147,13 +150,21 @@ pub fn run(
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
     drop(gpu);
     let mut rows = Vec::new();
-    let mut workloads: Vec<(String, Model, usize)> = Vec::new();
+    let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
     for kind in ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"] {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
-        workloads.push((kind.to_string(), synthetic_model(kind, 64)?, n));
+        let m = synthetic_model(kind, 64)?;
+        let lines = m.lines();
+        workloads.push((kind.to_string(), m, lines, n));
     }
-    workloads.push((format!("{model_name} sweep"), model.clone(), evals));
-    for (name, m, n) in &workloads {
+    // The model's lines that have a GPU kernel (straight, sphere, cylinder, fixed points), then
+    // the whole model, which is as slow as its slowest lines: K2's serratus lines solve an
+    // ellipsoid each (about 0.5 ms), so it takes a tenth of the evaluations.
+    let kernel_lines: Vec<Line> =
+        model.lines().into_iter().filter(|l| crate::gpu::batch::gpu_line(model, l).is_some()).collect();
+    workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
+    workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
+    for (name, m, lines, n) in &workloads {
         let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
             ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
             (format!("cpu-{threads}-threads"), DeviceChoice::Cpu, None),
@@ -162,8 +173,8 @@ pub fn run(
             paths.push(("gpu".into(), DeviceChoice::Gpu, None));
         }
         for (path, device, t) in paths {
-            let seconds = time_path(m, *n, reps, device, t)?;
-            let lines = m.lines().len();
+            let seconds = time_path(m, lines, *n, reps, device, t)?;
+            let lines = lines.len();
             let row = Row {
                 workload: name.clone(),
                 path,
@@ -181,7 +192,7 @@ pub fn run(
 /// The table: evaluations/s, ns/evaluation and the ratio of each path to CPU 1 thread.
 pub fn table(rows: &[Row]) -> String {
     let mut out = format!(
-        "{:<22} {:<16} {:>12} {:>14} {:>12} {:>10}\n",
+        "{:<26} {:<16} {:>12} {:>14} {:>12} {:>10}\n",
         "workload", "path", "evals", "evals/s", "ns/eval", "vs 1 thread"
     );
     for r in rows {
@@ -190,7 +201,7 @@ pub fn table(rows: &[Row]) -> String {
             .find(|b| b.workload == r.workload && b.path == "cpu-1-thread")
             .map_or(f64::NAN, |b| b.median_seconds / b.evals as f64);
         out.push_str(&format!(
-            "{:<22} {:<16} {:>12} {:>14.3e} {:>12.1} {:>9.2}x\n",
+            "{:<26} {:<16} {:>12} {:>14.3e} {:>12.1} {:>9.2}x\n",
             r.workload,
             r.path,
             r.evals,

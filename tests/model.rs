@@ -257,7 +257,6 @@ fn lift_off_moves_points_inside_an_ellipsoid_to_the_clearance_outside() {
     let e = load_err(
         &LIFT
             .replace("name = \"egg\"\nbody = \"trunk\"", "name = \"egg\"\nbody = \"arm\"")
-            .replace("origin = { body = \"trunk\"", "origin = { body = \"trunk\"")
             .replace("insertion = { body = \"arm\"", "insertion = { body = \"trunk\""),
     );
     assert!(e.contains("is on neither"), "{e}");

@@ -129,7 +129,8 @@ fn atan2_upper(y: f64, x: f64) -> f64 {
     let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
     let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
     let mut a = t + t * z * p / q;
-    a += if big { std::f64::consts::FRAC_PI_4 + HALF_MOREBITS } else { 0.0 };
+    // The correction first: added to π/4 alone it would be lost below half an ulp.
+    a = if big { (a + HALF_MOREBITS) + std::f64::consts::FRAC_PI_4 } else { a };
     let a = if y > ax { std::f64::consts::FRAC_PI_2 - a } else { a };
     if x < 0.0 {
         std::f64::consts::PI - a
@@ -205,7 +206,9 @@ pub fn sphere_lengths(e: &Endpoints, out: &mut Lengths) {
         let (inside, active, wrapped) = planar(rho2_p, rho2_s, dot, cross, r);
         let d = [s[0] - p[0], s[1] - p[1], s[2] - p[2]];
         let straight = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let wraps = active && !inside;
+        // P, O, S collinear with O outside PS (P = S included): PS misses the ball, as the
+        // reference's plane test says, even for P and S on the surface.
+        let wraps = active && !inside && !(cross == 0.0 && dot > 0.0);
         length[i] = if wraps { wrapped } else { straight };
         // A straight sphere path never cuts the ball unless an end point is inside it.
         code[i] = if inside { 2 | PIERCES } else if wraps { 1 } else { 0 };
@@ -555,7 +558,24 @@ mod tests {
                     arc < 1e-12 || (PI - arc).abs() < 1e-12
                 };
                 if out.code[i] != code(w.status, w.pierces) {
-                    assert!(near_boundary || err < 1e-13, "case {i} {p:?} {s:?} r={r}: {} vs {:?}", out.code[i], w);
+                    // Only where the wrap angle is within rounding of 0 or 180 degrees: the
+                    // lean path's own angle there, or the reference's.
+                    let lean_near = out.code[i] & 3 == 1 && {
+                        let l2 = if sphere { 0.0 } else { (s.z - p.z).powi(2) };
+                        let planar = (out.length[i].powi(2) - l2).max(0.0).sqrt();
+                        let tangents = (p.xy().norm_squared() - r * r).max(0.0).sqrt()
+                            + (s.xy().norm_squared() - r * r).max(0.0).sqrt();
+                        let arc = if sphere {
+                            out.length[i]
+                                - ((p.norm_squared() - r * r).max(0.0).sqrt()
+                                    + (s.norm_squared() - r * r).max(0.0).sqrt())
+                        } else {
+                            planar - tangents
+                        };
+                        let angle = arc / r.abs();
+                        angle < 1e-9 || (PI - angle).abs() < 1e-9
+                    };
+                    assert!(near_boundary || lean_near, "case {i} {p:?} {s:?} r={r}: code {} vs {:?}", out.code[i], w);
                     continue;
                 }
                 assert!(

@@ -8,7 +8,7 @@ mod brute_ellipsoid;
 
 use brute_ellipsoid::brute_ellipsoid_length;
 use musclewrap::wrap::cylinder::wrap_cylinder;
-use musclewrap::wrap::ellipsoid::{wrap_ellipsoid, wrap_ellipsoid_with, Settings};
+use musclewrap::wrap::ellipsoid::{wrap_ellipsoid, wrap_ellipsoid_with, Settings, TOLERANCE};
 use musclewrap::wrap::sphere::wrap_sphere;
 use musclewrap::wrap::tangency::segment_distance_to_origin;
 use musclewrap::{Ellipsoid, Frame, ObstacleSet, Status};
@@ -134,7 +134,8 @@ fn the_length_is_continuous_at_the_onset_of_wrapping() {
     let mut g = rng(4);
     let radii = Vector3::new(1.53, 4.04, 1.3);
     let mut worst: f64 = 0.0;
-    for _ in 0..20 {
+    let mut onsets = 0;
+    for _ in 0..30 {
         // S slides along a line from a wrapping position to one where PS clears the solid.
         let (p, s_in) = wrapping_case(&mut g, &radii);
         let away = (s_in - p).cross(&unit(&mut g)).normalize() * 10.0;
@@ -157,9 +158,19 @@ fn the_length_is_continuous_at_the_onset_of_wrapping() {
         let jump = (before.length - after.length).abs();
         // S moved by 2e-6 in all: the length may change by that much, no more.
         assert!(jump < 3e-6, "jump {jump:e} at onset");
+        // Just inside the onset the wrapped path is the straight one to first order.
+        let s_before = s_in + away * (lo - 1e-7);
+        assert!(
+            before.length - (s_before - p).norm() < 1e-8,
+            "{} vs straight {}",
+            before.length,
+            (s_before - p).norm()
+        );
         worst = worst.max(jump);
+        onsets += 1;
     }
-    eprintln!("onset: worst length change {worst:.2e} across a 2e-6 move of S");
+    assert!(onsets >= 15, "only {onsets} onsets found");
+    eprintln!("onset: {onsets} onsets, worst length change {worst:.2e} across a 2e-6 move of S");
 }
 
 #[test]
@@ -225,6 +236,19 @@ fn reversing_the_path_and_moving_the_frame_change_nothing() {
 }
 
 #[test]
+fn bad_settings_are_errors_that_name_the_field() {
+    for (step, tol, n, field) in [
+        (0.0, 1e-10, 3, "settings.step"),
+        (0.05, 0.0, 3, "settings.tolerance"),
+        (0.05, 1e-10, 40, "settings.max_refinements"),
+        (f64::NAN, 1e-10, 3, "settings.step"),
+    ] {
+        let e = Settings::new(step, tol, n).unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+    }
+}
+
+#[test]
 fn bad_radii_are_errors_that_name_the_field() {
     for radii in [Vector3::new(0.0, 1.0, 1.0), Vector3::new(1.0, -2.0, 1.0), Vector3::new(1.0, 1.0, f64::NAN)] {
         let e = Ellipsoid::new("thorax", radii, Frame::IDENTITY).unwrap_err().to_string();
@@ -246,7 +270,7 @@ fn the_length_converges_as_the_step_shrinks() {
         eprintln!("p {p:?} s {s:?}: default {:.13} ({:?}), brute force {b:.13}", exact.length, exact.solve.unwrap());
         let mut previous: Option<f64> = None;
         for step in [0.1, 0.05, 0.025, 0.0125] {
-            let w = wrap_ellipsoid_with(radii, p, s, &Settings { step, max_refinements: 0, ..Settings::default() });
+            let w = wrap_ellipsoid_with(radii, p, s, &Settings::new(step, TOLERANCE, 0).unwrap());
             let err = (w.length - b).abs();
             eprintln!("  step {step:<6} length {:.13}  |L - brute| {err:.2e}", w.length);
             if let Some(prev) = previous {

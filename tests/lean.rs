@@ -36,7 +36,17 @@ fn compare(m: &Model, grid: &[&str]) -> (usize, usize) {
         assert!(a.is_finite(), "{}: eval {i} is {a}", m.name);
         let err = (a - b).abs();
         if (status[i], flags[i]) != (reference.status[i], reference.flags[i]) {
-            assert!(err < 1e-9 * b.max(1.0), "{}: eval {i} status flips away from an onset ({a} vs {b})", m.name);
+            // Only a wrap onset, where straight and wrapped agree: never `inside`, never a flag.
+            let onset = flags[i] == reference.flags[i] && status[i] != 2 && reference.status[i] != 2;
+            assert!(
+                onset && err < 1e-9 * b.max(1.0),
+                "{}: eval {i} status/flags ({}, {}) vs ({}, {}), {a} vs {b}",
+                m.name,
+                status[i],
+                flags[i],
+                reference.status[i],
+                reference.flags[i]
+            );
             continue;
         }
         assert!(err <= 1e-12 * b.max(1.0), "{}: eval {i} (line {}): {a} vs {b}", m.name, i % lines.len());

@@ -184,7 +184,7 @@ pub enum ObstacleShape {
         /// Frame: origin at the sphere's centre, +z towards the sphere.
         frame: Frame,
     },
-    /// An ellipsoid with semi-axes along its frame's axes (no wrapping yet: flagged).
+    /// An ellipsoid with semi-axes along its frame's axes (wrapped by geodesic shooting).
     Ellipsoid {
         /// Semi-axes along x, y, z.
         radii: Vector3<f64>,

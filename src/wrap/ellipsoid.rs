@@ -30,27 +30,22 @@
 //! Cases: P or S inside the solid gives `Inside` with the straight length; P or S on the surface
 //! is its own tangent point (for S the end condition becomes "the geodesic passes through S");
 //! PS tangent to the surface or missing it is straight. [`crate::wrap::Solve`] carries the number
-//! of geodesic integrations and whether the length met [`TOLERANCE`]; if no candidate converges
-//! the straight line is returned, flagged `pierces` and not converged.
+//! of geodesic integrations and whether the length met the tolerance ([`TOLERANCE`] by
+//! default); the shortest path found is returned with its own flag, and when no path is found
+//! at all, the straight line, flagged `pierces` and not converged.
 
 use nalgebra::Vector3;
 
 use super::tangency::{is_inside, segment_distance_to_origin, ON_SURFACE};
 use super::{Solve, Status, WrapResult};
+use crate::error::{Error, Result};
 
 /// How hard the solver works; [`Settings::default`] is what [`wrap_ellipsoid`] uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
-    /// The first integration step, as a fraction of the local radius of curvature along the
-    /// geodesic (the scan of the horizon takes 4 times it).
-    pub step: f64,
-    /// Length tolerance, relative to the largest radius: the step is halved until the length's
-    /// error, estimated as a fifteenth of its change from one step size to the next (RK4 is
-    /// fourth order), is below it.
-    pub tolerance: f64,
-    /// The most halvings of the step; with 0 the first step's answer is returned, reported not
-    /// converged.
-    pub max_refinements: usize,
+    step: f64,
+    tolerance: f64,
+    max_refinements: usize,
 }
 
 impl Default for Settings {
@@ -59,8 +54,37 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// `step`: the first integration step, as a fraction of the local radius of curvature
+    /// along the geodesic, in (0, 0.5] (the scan of the horizon takes 4 times it).
+    /// `tolerance`: the length tolerance relative to the largest radius, > 0: the step is
+    /// halved until the length's error, estimated as a fifteenth of its change from one step
+    /// size to the next (RK4 is fourth order), is below it. `max_refinements`: the most
+    /// halvings, at most 12; with 0 the first step's answer is returned, reported not
+    /// converged.
+    pub fn new(step: f64, tolerance: f64, max_refinements: usize) -> Result<Settings> {
+        if !(step.is_finite() && step > 0.0 && step <= 0.5) {
+            return Err(Error::invalid("settings.step", step, "must lie in (0, 0.5]"));
+        }
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::invalid("settings.tolerance", tolerance, "must be a positive number"));
+        }
+        if max_refinements > 12 {
+            return Err(Error::invalid("settings.max_refinements", max_refinements, "must be at most 12"));
+        }
+        Ok(Settings { step, tolerance, max_refinements })
+    }
+}
+
 /// The default length tolerance of [`Settings`], relative to the largest radius.
 pub const TOLERANCE: f64 = 1e-10;
+
+/// The largest residual accepted as a root where φ can no longer be refined (ψ is an angle, a
+/// sine, or a distance over the largest radius).
+const ROOT: f64 = 1e-6;
+
+/// The most roots refined to the fine step, the shortest at the coarse one first.
+const MAX_REFINED: usize = 4;
 
 /// Samples of φ in the scan of the horizon.
 const SCAN: usize = 24;
@@ -143,8 +167,8 @@ enum End {
 /// One shot of the geodesic from angle φ.
 #[derive(Clone, Copy, Debug)]
 struct Shot {
-    /// The end condition's residual: the angle from the geodesic's direction to S (S off the
-    /// surface), or the signed distance of S from the geodesic over the largest radius (S on it).
+    /// The end condition's residual ([`Problem::residual`]): an angle, a sine or a distance over
+    /// the largest radius.
     psi: f64,
     t1: Vector3<f64>,
     t2: Vector3<f64>,
@@ -160,6 +184,8 @@ struct Problem {
     end: End,
     /// Longest geodesic tried.
     max_length: f64,
+    /// Whether roots must meet [`ROOT`] (the refinement) or may be approximate (the scan).
+    strict: bool,
     /// An upper bound of the shortest path's length ([`upper_bound`]).
     bound: f64,
     /// A length scale that bounds the step (over `factor`): the geodesic's length, once a
@@ -201,11 +227,9 @@ impl Problem {
         f: impl Fn(&Vector3<f64>, &Vector3<f64>) -> f64,
     ) -> (f64, Vector3<f64>, Vector3<f64>) {
         let (mut lo, mut hi) = (0.0, hi);
-        let (mut flo, mut fhi) = (f(x, v), {
-            let (xh, vh) = self.shape.step(x, v, hi);
-            f(&xh, &vh)
-        });
-        let mut best = (hi, self.shape.step(x, v, hi));
+        let end = self.shape.step(x, v, hi);
+        let (mut flo, mut fhi) = (f(x, v), f(&end.0, &end.1));
+        let mut best = (hi, end);
         let mut side = 0;
         for _ in 0..60 {
             let tau = (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo, hi);
@@ -304,34 +328,41 @@ impl Problem {
         (shot.t1 - self.p).norm() + shot.ell + (self.s - shot.t2).norm()
     }
 
-    /// A root of ψ in [lo, hi] (ψ of opposite signs at the ends), Illinois regula falsi.
-    fn solve(&mut self, mut lo: (f64, Shot), mut hi: (f64, Shot), factor: f64) -> Option<(f64, Shot)> {
+    /// A root of ψ in [lo, hi] (ψ of opposite signs at the ends), Illinois regula falsi: |ψ|
+    /// below 1e-14, or where the bracket has closed to rounding. While [`Problem::strict`], the
+    /// answer must then have |ψ| below [`ROOT`], so that a bracket closing on a jump of ψ gives
+    /// `None`; the coarse scan keeps such answers as starts, which its refinement settles.
+    fn solve(&mut self, lo: (f64, Shot), hi: (f64, Shot), factor: f64) -> Option<(f64, Shot)> {
+        // (φ, shot, the secant's weight: ψ, halved by the Illinois rule while the end is kept).
+        let (mut lo, mut hi) = ((lo.0, lo.1, lo.1.psi), (hi.0, hi.1, hi.1.psi));
         let mut side = 0;
         for _ in 0..80 {
-            let (a, b) = (lo.1.psi, hi.1.psi);
-            let phi = (lo.0 * b - hi.0 * a) / (b - a);
+            let phi = (lo.0 * hi.2 - hi.0 * lo.2) / (hi.2 - lo.2);
             let phi =
                 if phi.is_finite() && phi > lo.0.min(hi.0) && phi < lo.0.max(hi.0) { phi } else { 0.5 * (lo.0 + hi.0) };
             let shot = self.shoot(phi, factor)?;
-            if shot.psi.abs() < 1e-14 || (hi.0 - lo.0).abs() < 1e-15 {
+            if shot.psi.abs() < 1e-14 {
                 return Some((phi, shot));
             }
+            if (hi.0 - lo.0).abs() < 1e-15 * (1.0 + phi.abs()) {
+                return (!self.strict || shot.psi.abs() < ROOT).then_some((phi, shot));
+            }
             if (shot.psi < 0.0) == (lo.1.psi < 0.0) {
-                lo = (phi, shot);
+                lo = (phi, shot, shot.psi);
                 if side == -1 {
-                    hi.1.psi /= 2.0;
+                    hi.2 /= 2.0;
                 }
                 side = -1;
             } else {
-                hi = (phi, shot);
+                hi = (phi, shot, shot.psi);
                 if side == 1 {
-                    lo.1.psi /= 2.0;
+                    lo.2 /= 2.0;
                 }
                 side = 1;
             }
         }
         let best = if lo.1.psi.abs() < hi.1.psi.abs() { lo } else { hi };
-        (best.1.psi.abs() < 1e-9).then_some(best)
+        (!self.strict || best.1.psi.abs() < ROOT).then_some((best.0, best.1))
     }
 
     /// Re-solves a root found near φ with another step factor, from a small bracket about it.
@@ -538,11 +569,13 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
         s_on_surface: s_on,
         end: End::Passing,
         max_length: 4.0 * r_max,
+        strict: false,
         bound: upper_bound(&radii, &p, &s),
         cap: f64::INFINITY,
         shots: 0,
     };
-    // Steps of a twentieth of the local radius of curvature, then halved until the length settles.
+    // Steps of `step` (a twentieth by default) of the local radius of curvature, then halved
+    // until the length settles.
     let h0 = settings.step;
     // Scan the horizon with a coarse step for brackets of ψ = 0: evenly, and densely about the
     // answer for the scaled problem (the sphere's great circle through P' and S'), which is
@@ -595,10 +628,24 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
             roots.push(Root { phi, passing: Some(phi_p), shot });
         }
     }
-    let shortest = roots.iter().map(|r| problem.length(&r.shot)).fold(f64::INFINITY, f64::min);
+    // The same path is often found twice (from both end conditions, or neighbouring brackets):
+    // one copy each, the shortest first, and only those within 3 % of the shortest (the coarse
+    // step's error on a long geodesic), at most MAX_REFINED.
+    roots.sort_by(|a, b| problem.length(&a.shot).total_cmp(&problem.length(&b.shot)));
+    let mut distinct: Vec<Root> = Vec::new();
+    for r in roots {
+        let same =
+            |d: &Root| (d.shot.t1 - r.shot.t1).norm() < 1e-6 * r_max && (d.shot.t2 - r.shot.t2).norm() < 1e-6 * r_max;
+        if !distinct.iter().any(same) {
+            distinct.push(r);
+        }
+    }
+    let shortest = distinct.first().map_or(f64::INFINITY, |r| problem.length(&r.shot));
+    distinct.retain(|r| problem.length(&r.shot) <= shortest * (1.0 + 0.03));
+    distinct.truncate(MAX_REFINED);
     let mut best: Option<(Shot, bool)> = None;
-    roots.retain(|r| problem.length(&r.shot) <= shortest * (1.0 + 0.03));
-    for mut root in roots {
+    problem.strict = true;
+    for mut root in distinct {
         // Refine: halve the step until the length settles, with at least 1/(2·step) steps
         // along the geodesic.
         // (A geodesic under a thousandth of the largest radius is exact to rounding in one
@@ -626,7 +673,8 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
             continue; // passed S on a far side: not a path through it
         }
         let length = problem.length(&root.shot);
-        if best.as_ref().is_none_or(|(b, bc)| (converged && !bc) || (converged == *bc && length < problem.length(b))) {
+        // The shortest wins, with its own flag.
+        if best.as_ref().is_none_or(|(b, _)| length < problem.length(b)) {
             best = Some((root.shot, converged));
         }
     }

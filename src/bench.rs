@@ -159,7 +159,7 @@ pub fn run(
     }
     // The model's lines that have a GPU kernel (straight, sphere, cylinder, fixed points), then
     // the whole model, which is as slow as its slowest lines: K2's serratus lines solve an
-    // ellipsoid each (about 0.5 ms), so it takes a tenth of the evaluations.
+    // ellipsoid each (about 0.4 ms), so it takes a tenth of the evaluations.
     let kernel_lines: Vec<Line> =
         model.lines().into_iter().filter(|l| crate::gpu::batch::gpu_line(model, l).is_some()).collect();
     workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));

@@ -23,9 +23,11 @@
 //! the cost is a few hundred RK4 steps, and the tests hold it to an independent discretised
 //! minimiser (`tests/common/brute_ellipsoid.rs`).
 //!
-//! Which way round: the angle φ is scanned over the whole horizon (both senses round every axis)
-//! and every sign change of ψ is solved; the shortest converged candidate is the answer. Lengths
-//! are continuous where the shortest side changes (the two sides are equally long there).
+//! Which way round: the horizon is scanned where the planes through P and S at 24 angles about
+//! the line PS meet it (both meeting points: every side a path can take, evenly, however long
+//! the ellipsoid), and densely about its points nearest PS; every sign change of ψ is solved
+//! and the shortest path is the answer. Lengths are continuous where the shortest side changes
+//! (the two sides are equally long there).
 //!
 //! Cases: P or S inside the solid gives `Inside` with the straight length; P or S on the surface
 //! is its own tangent point (for S the end condition becomes "the geodesic passes through S");
@@ -86,7 +88,7 @@ const ROOT: f64 = 1e-6;
 /// The most roots refined to the fine step, the shortest at the coarse one first.
 const MAX_REFINED: usize = 4;
 
-/// Samples of φ in the scan of the horizon.
+/// Planes through P and S in the scan of the horizon (over half a turn; each meets it twice).
 const SCAN: usize = 24;
 
 /// The ellipsoid's shape in its own frame.
@@ -400,9 +402,12 @@ impl Problem {
     /// Angles of the horizon where it meets the planes through P and S, at `planes` angles
     /// about the line PS, both meeting points of each: the taut string in every such plane
     /// starts there, so this samples every side the path can take evenly however long the
-    /// ellipsoid is.
+    /// ellipsoid is. For P on the surface, 2 × `planes` directions evenly.
     fn plane_angles(&self, planes: usize) -> Vec<f64> {
-        let Start::Horizon { centre, u, w, radius } = &self.start else { return Vec::new() };
+        let Start::Horizon { centre, u, w, radius } = &self.start else {
+            // P on the surface: its directions, evenly.
+            return (0..2 * planes).map(|k| std::f64::consts::PI * k as f64 / planes as f64).collect();
+        };
         let axis = (self.s - self.p).normalize();
         let (e1, e2) = basis(&axis);
         let ps = self.p.component_div(&self.shape.r);
@@ -577,12 +582,12 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
     // Steps of `step` (a twentieth by default) of the local radius of curvature, then halved
     // until the length settles.
     let h0 = settings.step;
-    // Scan the horizon with a coarse step for brackets of ψ = 0: evenly, and densely about the
-    // answer for the scaled problem (the sphere's great circle through P' and S'), which is
-    // exact at the onset of wrapping, where the band of φ that wraps at all is narrow.
+    // Scan the horizon with a coarse step for brackets of ψ = 0: where the planes through P and
+    // S at even angles about PS meet it, and densely about the points nearest PS (exact for
+    // the sphere and at the onset of wrapping, where the band of φ that wraps at all is
+    // narrow). An even scan in φ as well found nothing more in the stress runs.
     let coarse = 4.0 * h0;
-    let mut phis: Vec<f64> = (0..SCAN).map(|k| std::f64::consts::TAU * k as f64 / SCAN as f64).collect();
-    phis.extend(problem.plane_angles(SCAN));
+    let mut phis: Vec<f64> = problem.plane_angles(SCAN);
     for phi0 in problem.seeds() {
         for d in [0.0, 1e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.2] {
             phis.extend([phi0 + d, phi0 - d].map(|x| x.rem_euclid(std::f64::consts::TAU)));

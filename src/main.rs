@@ -24,7 +24,7 @@ enum Command {
         #[arg(default_value = "-")]
         file: String,
         /// Where to evaluate: `cpu` (the f64 reference) or `gpu` (sphere and cylinder cases in f32
-        /// on the GPU; double and capped cylinders on the CPU reference).
+        /// on the GPU; double and capped cylinders and ellipsoids on the CPU reference).
         #[arg(long, value_enum, default_value_t = Device::Cpu)]
         device: Device,
     },
@@ -42,9 +42,11 @@ enum Command {
         set: Vec<String>,
     },
     /// Time the same work on the CPU (1 thread, all threads) and the GPU: lines of each obstacle
-    /// set and a whole-model sweep; prints a table and writes bench.json.
+    /// set, a model's lines that have a GPU kernel and its whole sweep; prints a table and writes
+    /// bench.json.
     Bench {
-        /// Evaluations per repetition (the double and capped cylinders take a tenth).
+        /// Evaluations per repetition (the double and capped cylinders and the whole model take a
+        /// tenth).
         #[arg(long, default_value_t = 1_000_000)]
         evals: usize,
         /// The whole-model workload: a model file or `k2_shoulder` / `garner_elbow`.

@@ -23,7 +23,7 @@ use nalgebra::Vector3;
 
 use crate::eval::{flags, LineResult};
 use crate::frame::Frame;
-use crate::model::{Line, LineElement, Model, ObstacleShape};
+use crate::model::{ClosedForm, Line, Model, ObstacleShape};
 use crate::wrap::tangency::ON_SURFACE;
 use crate::wrap::Status;
 
@@ -341,11 +341,16 @@ impl LeanPlan {
         let mut wraps = Vec::new();
         let mut model_obstacles: Vec<usize> = Vec::new(); // parallel to plan.obstacles
         for &l in which {
-            let Some((points, wrap)) = lean_line(model, &lines[l]) else {
+            let Some(ClosedForm { points, wrap }) = lines[l].closed_form(model) else {
                 rest.push(l);
                 continue;
             };
-            let wrap = wrap.map(|(after, o, kind, radius, frame)| {
+            let wrap = wrap.map(|(after, o)| {
+                let (kind, radius, frame) = match &model.obstacles[o].shape {
+                    ObstacleShape::Sphere { radius, frame } => (Kind::Sphere, *radius, *frame),
+                    ObstacleShape::Cylinder { radius, frame } => (Kind::Cylinder, *radius, *frame),
+                    _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
+                };
                 let oi = model_obstacles.iter().position(|&m| m == o).unwrap_or_else(|| {
                     model_obstacles.push(o);
                     plan.obstacles.push((model.obstacles[o].body, frame));
@@ -443,36 +448,6 @@ impl LeanPlan {
             put(ll.line, LineResult { length, status, flags });
         }
     }
-}
-
-/// The points of `line` and its wrap (after which point, model obstacle, kind, radius, frame
-/// on its body), or `None` when it has a conditional via point, several obstacles or an
-/// obstacle other than a sphere or cylinder.
-#[allow(clippy::type_complexity)]
-fn lean_line(
-    model: &Model,
-    line: &Line,
-) -> Option<(Vec<(usize, Vector3<f64>)>, Option<(usize, usize, Kind, f64, Frame)>)> {
-    let mut points = Vec::new();
-    let mut wrap = None;
-    for e in &line.elements {
-        match e {
-            LineElement::Point(p) if p.condition.is_some() => return None,
-            LineElement::Point(p) => points.push((p.body, p.point)),
-            LineElement::Obstacle(o) => {
-                if wrap.is_some() {
-                    return None;
-                }
-                let (kind, radius, frame) = match &model.obstacles[*o].shape {
-                    ObstacleShape::Sphere { radius, frame } => (Kind::Sphere, *radius, *frame),
-                    ObstacleShape::Cylinder { radius, frame } => (Kind::Cylinder, *radius, *frame),
-                    _ => return None,
-                };
-                wrap = Some((points.len() - 1, *o, kind, radius, frame));
-            }
-        }
-    }
-    Some((points, wrap))
 }
 
 #[cfg(test)]

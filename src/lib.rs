@@ -28,6 +28,7 @@ pub mod kinematics;
 pub mod lean;
 pub mod model;
 pub mod moment_arm;
+pub mod numeric;
 pub mod poses;
 pub mod sweep;
 pub mod wrap;

@@ -3,47 +3,15 @@
 
 mod common;
 
+use common::{run_all, Run};
 use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
 use musclewrap::model::{file, Model};
 use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
 
 const ARM: &str = include_str!("data/arm.toml");
 
-/// Everything a run produced, chunks concatenated.
-struct Run {
-    lengths: Vec<f64>,
-    status: Vec<u8>,
-    flags: Vec<u8>,
-    poses: Vec<f64>,
-    arms: Vec<f64>,
-    on_gpu: Vec<bool>,
-    chunks: usize,
-}
-
-/// Runs the whole source through an evaluator, collecting every chunk in order.
-fn run_all(model: &Model, device: DeviceChoice, grid: &[&str], chunk: usize) -> Run {
-    let axes = grid.iter().map(|g| parse_grid_arg(model, g).unwrap()).collect();
-    let mut source = PoseSource::Grid(Grid::new(model, axes));
-    let moments: Vec<usize> = (0..model.coordinates.len()).collect();
-    let mut ev = Evaluator::new(model, model.lines(), device, chunk, &moments).unwrap();
-    let (mut lengths, mut status, mut flags, mut poses, mut arms) = (vec![], vec![], vec![], vec![], vec![]);
-    let mut expected_first = 0;
-    let mut chunks = 0;
-    let n = ev
-        .run(&mut source, chunk, |c| {
-            assert_eq!(c.first_pose, expected_first, "chunks arrive in order");
-            expected_first += c.batch.n_poses;
-            chunks += 1;
-            lengths.extend(&c.batch.lengths);
-            status.extend(&c.batch.status);
-            flags.extend(&c.batch.flags);
-            arms.extend(&c.batch.moment_arms);
-            poses.extend_from_slice(c.poses);
-            Ok(())
-        })
-        .unwrap();
-    assert_eq!(n, expected_first);
-    Run { lengths, status, flags, poses, arms, on_gpu: ev.on_gpu(), chunks }
+fn all_moments(m: &Model) -> Vec<usize> {
+    (0..m.coordinates.len()).collect()
 }
 
 #[test]
@@ -51,7 +19,8 @@ fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
     let Some(_ctx) = common::gpu_or_skip("gpu_and_cpu_lines_merge_in_order_and_match_the_reference") else { return };
     let m = file::from_str(ARM, "arm.toml").unwrap();
     let grid = ["elbow_flexion=0:140:0.5", "elevation=10:90:20"];
-    let Run { lengths: gl, status: gs, poses, arms, on_gpu, chunks, .. } = run_all(&m, DeviceChoice::Gpu, &grid, 100);
+    let Run { lengths: gl, status: gs, poses, arms, on_gpu, chunks, .. } =
+        run_all(&m, DeviceChoice::Gpu, &grid, 100, &all_moments(&m));
     // The extensor (one cylinder) runs on the GPU; the flexor lines (a conditional via point) on the CPU.
     assert_eq!(on_gpu, [true, false, false, false, false]);
     assert!(chunks > 2, "several chunks, {chunks}");
@@ -90,9 +59,10 @@ fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
 fn a_chunked_cpu_run_equals_one_batch() {
     let m = file::from_str(ARM, "arm.toml").unwrap();
     let grid = ["elbow_flexion=0:140:1"];
-    let Run { lengths: a, status: sa, flags: fa, poses, chunks, .. } = run_all(&m, DeviceChoice::Cpu, &grid, 7);
+    let Run { lengths: a, status: sa, flags: fa, poses, chunks, .. } =
+        run_all(&m, DeviceChoice::Cpu, &grid, 7, &all_moments(&m));
     assert!(chunks >= 20);
-    let whole = run_all(&m, DeviceChoice::Cpu, &grid, 1 << 20);
+    let whole = run_all(&m, DeviceChoice::Cpu, &grid, 1 << 20, &all_moments(&m));
     assert_eq!(whole.chunks, 1);
     assert_eq!(whole.poses, poses);
     assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));

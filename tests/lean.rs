@@ -4,29 +4,15 @@
 //! (the two compute the same closed form in a different order); status and flags equal except
 //! within 1e-9 of a wrap onset, where the lengths agree anyway.
 
-use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
-use musclewrap::model::{file, Model};
-use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+mod common;
 
-fn cpu_run(m: &Model, grid: &[&str]) -> (Vec<f64>, Vec<u8>, Vec<u8>, Vec<f64>) {
-    let axes = grid.iter().map(|g| parse_grid_arg(m, g).unwrap()).collect();
-    let mut source = PoseSource::Grid(Grid::new(m, axes));
-    let mut ev = Evaluator::new(m, m.lines(), DeviceChoice::Cpu, 97, &[]).unwrap();
-    let (mut l, mut s, mut f, mut p) = (vec![], vec![], vec![], vec![]);
-    ev.run(&mut source, 97, |c| {
-        l.extend(&c.batch.lengths);
-        s.extend(&c.batch.status);
-        f.extend(&c.batch.flags);
-        p.extend_from_slice(c.poses);
-        Ok(())
-    })
-    .unwrap();
-    (l, s, f, p)
-}
+use common::{run_all, Run};
+use musclewrap::eval::{evaluate_cpu, DeviceChoice};
+use musclewrap::model::{file, Model};
 
 /// Returns (evaluations compared, wrapped among them).
 fn compare(m: &Model, grid: &[&str]) -> (usize, usize) {
-    let (lengths, status, flags, poses) = cpu_run(m, grid);
+    let Run { lengths, status, flags, poses, .. } = run_all(m, DeviceChoice::Cpu, grid, 97, &[]);
     let lines = m.lines();
     let n_poses = poses.len() / m.coordinates.len().max(1);
     let reference = evaluate_cpu(m, &lines, &poses, n_poses, &[]);

@@ -71,17 +71,8 @@ pub fn nearest_t(line: &[Vec<f64>; 3], p: &Vector3<f64>) -> f64 {
     let d = |t: f64| (at(t) - p).norm_squared();
     let n = 400;
     let k = (0..=n).min_by(|&a, &b| d(a as f64 / n as f64).total_cmp(&d(b as f64 / n as f64))).unwrap_or(0);
-    let (mut lo, mut hi) = (((k as f64) - 1.0).max(0.0) / n as f64, ((k as f64) + 1.0).min(n as f64) / n as f64);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
-        if d(a) < d(b) {
-            hi = b;
-        } else {
-            lo = a;
-        }
-    }
-    0.5 * (lo + hi)
+    let (lo, hi) = (((k as f64) - 1.0).max(0.0) / n as f64, ((k as f64) + 1.0).min(n as f64) / n as f64);
+    crate::numeric::golden_section_min(d, lo, hi, 80)
 }
 
 /// The polynomial map t_i = map(t_o) of `order` from bead pairs (origin bead, insertion bead),

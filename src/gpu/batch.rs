@@ -11,35 +11,28 @@ use super::layout::{
 use super::{shaders, GpuContext};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::model::{Line, LineElement, Model, ObstacleShape};
+use crate::model::{Line, Model, ObstacleShape};
 use crate::moment_arm::{moves_with, CoordinateMotion};
 
-/// The GPU description of `line`, when the batch kernel can evaluate it: every point fixed
-/// (no conditional via point) and at most one obstacle, a sphere or a cylinder.
+/// The GPU description of `line`, when the batch kernel can evaluate it: the lines of
+/// [`Line::closed_form`].
 pub fn gpu_line(model: &Model, line: &Line) -> Option<(GpuLine, Vec<GpuPoint>)> {
-    let mut points = Vec::new();
+    let form = line.closed_form(model)?;
+    let points: Vec<GpuPoint> =
+        form.points.iter().map(|(body, p)| GpuPoint { p: vec4(p), body: *body as u32, _pad: [0; 3] }).collect();
     let mut desc = GpuLine { wrap_after: NO_OBSTACLE, kind: KIND_NONE, ..GpuLine::default() };
-    for e in &line.elements {
-        match e {
-            LineElement::Point(p) if p.condition.is_some() => return None,
-            LineElement::Point(p) => points.push(GpuPoint { p: vec4(&p.point), body: p.body as u32, _pad: [0; 3] }),
-            LineElement::Obstacle(o) => {
-                if desc.kind != KIND_NONE {
-                    return None;
-                }
-                let obstacle = &model.obstacles[*o];
-                let (kind, radius, frame) = match &obstacle.shape {
-                    ObstacleShape::Sphere { radius, frame } => (KIND_SPHERE, *radius, frame),
-                    ObstacleShape::Cylinder { radius, frame } => (KIND_CYLINDER, *radius, frame),
-                    _ => return None,
-                };
-                desc.kind = kind;
-                desc.radius = radius as f32;
-                desc.frame = GpuFrame::from(frame);
-                desc.obstacle_body = obstacle.body as u32;
-                desc.wrap_after = points.len() as u32 - 1;
-            }
-        }
+    if let Some((after, o)) = form.wrap {
+        let obstacle = &model.obstacles[o];
+        let (kind, radius, frame) = match &obstacle.shape {
+            ObstacleShape::Sphere { radius, frame } => (KIND_SPHERE, *radius, frame),
+            ObstacleShape::Cylinder { radius, frame } => (KIND_CYLINDER, *radius, frame),
+            _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
+        };
+        desc.kind = kind;
+        desc.radius = radius as f32;
+        desc.frame = GpuFrame::from(frame);
+        desc.obstacle_body = obstacle.body as u32;
+        desc.wrap_after = after as u32;
     }
     desc.n_points = points.len() as u32;
     Some((desc, points))

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::{polynomial, Model, Muscle, PathElement};
+use super::{polynomial, Model, Muscle, ObstacleShape, PathElement};
 
 /// A point of a line, fixed on a body; `condition` makes it a conditional via point.
 #[derive(Clone, Debug, PartialEq)]
@@ -95,4 +95,37 @@ impl Line {
         };
         (body(&self.elements[0]), body(&self.elements[self.elements.len() - 1]))
     }
+
+    /// The line in the form the closed-form batch paths take (the GPU kernel, the CPU lean
+    /// path): every point fixed, no conditional via point, and at most one obstacle, a sphere
+    /// or a cylinder; `None` for any other line.
+    pub fn closed_form(&self, model: &Model) -> Option<ClosedForm> {
+        let mut form = ClosedForm { points: Vec::new(), wrap: None };
+        for e in &self.elements {
+            match e {
+                LineElement::Point(p) if p.condition.is_some() => return None,
+                LineElement::Point(p) => form.points.push((p.body, p.point)),
+                LineElement::Obstacle(o) => {
+                    let closed = matches!(
+                        model.obstacles[*o].shape,
+                        ObstacleShape::Sphere { .. } | ObstacleShape::Cylinder { .. }
+                    );
+                    if form.wrap.is_some() || !closed {
+                        return None;
+                    }
+                    form.wrap = Some((form.points.len() - 1, *o));
+                }
+            }
+        }
+        Some(form)
+    }
+}
+
+/// A line of fixed points with at most one sphere or cylinder ([`Line::closed_form`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedForm {
+    /// (body, point in the body's frame), origin first.
+    pub points: Vec<(usize, Vector3<f64>)>,
+    /// The obstacle (index into [`Model::obstacles`]) and the point after which it wraps.
+    pub wrap: Option<(usize, usize)>,
 }

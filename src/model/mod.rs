@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Unit, Vector3};
 
 use crate::frame::Frame;
 
-pub use line::{Line, LineElement, LinePoint};
+pub use line::{ClosedForm, Line, LineElement, LinePoint};
 
 /// The length unit of a model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -451,18 +451,8 @@ impl Problem {
                     let (before, after) = (d[(k + GRID - 1) % GRID], d[(k + 1) % GRID]);
                     if d[k] <= before && d[k] < after {
                         // Golden section on [φ_{k-1}, φ_{k+1}].
-                        let (mut a, mut b) =
-                            (tau * (k as f64 - 1.0) / GRID as f64, tau * (k as f64 + 1.0) / GRID as f64);
-                        let g = (5f64.sqrt() - 1.0) / 2.0;
-                        for _ in 0..60 {
-                            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
-                            if dist(x1) < dist(x2) {
-                                b = x2;
-                            } else {
-                                a = x1;
-                            }
-                        }
-                        seeds.push((0.5 * (a + b)).rem_euclid(tau));
+                        let (a, b) = (tau * (k as f64 - 1.0) / GRID as f64, tau * (k as f64 + 1.0) / GRID as f64);
+                        seeds.push(crate::numeric::golden_section_min(dist, a, b, 60).rem_euclid(tau));
                     }
                 }
                 seeds

@@ -70,3 +70,48 @@ pub fn gpu_of(choice: musclewrap::gpu::BackendChoice, test: &str) -> Option<musc
         }
     }
 }
+
+/// Everything an Evaluator run produced, chunks concatenated.
+pub struct Run {
+    pub lengths: Vec<f64>,
+    pub status: Vec<u8>,
+    pub flags: Vec<u8>,
+    pub poses: Vec<f64>,
+    pub arms: Vec<f64>,
+    pub on_gpu: Vec<bool>,
+    pub chunks: usize,
+}
+
+/// Runs every line of `model` over the grid `grid` (`NAME=START:STOP:STEP`, degrees) through an
+/// Evaluator on `device`, `chunk` poses at a time, with moment arms about `moments`, collecting
+/// every chunk in order.
+pub fn run_all(
+    model: &musclewrap::Model,
+    device: musclewrap::eval::DeviceChoice,
+    grid: &[&str],
+    chunk: usize,
+    moments: &[usize],
+) -> Run {
+    use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+    let axes = grid.iter().map(|g| parse_grid_arg(model, g).unwrap()).collect();
+    let mut source = PoseSource::Grid(Grid::new(model, axes));
+    let mut ev = musclewrap::eval::Evaluator::new(model, model.lines(), device, chunk, moments).unwrap();
+    let (mut lengths, mut status, mut flags, mut poses, mut arms) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut expected_first = 0;
+    let mut chunks = 0;
+    let n = ev
+        .run(&mut source, chunk, |c| {
+            assert_eq!(c.first_pose, expected_first, "chunks arrive in order");
+            expected_first += c.batch.n_poses;
+            chunks += 1;
+            lengths.extend(&c.batch.lengths);
+            status.extend(&c.batch.status);
+            flags.extend(&c.batch.flags);
+            arms.extend(&c.batch.moment_arms);
+            poses.extend_from_slice(c.poses);
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(n, expected_first);
+    Run { lengths, status, flags, poses, arms, on_gpu: ev.on_gpu(), chunks }
+}

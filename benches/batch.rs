@@ -1,11 +1,13 @@
 //! Batch paths: the CPU reference on all cores, the GPU end to end (frames computed on the CPU,
-//! uploaded, lengths read back) and the kernel alone against batch size, and the whole K2 sweep.
+//! uploaded, lengths read back) and each kernel (full, lean) alone against batch size, and the
+//! whole K2 sweep.
 //! Deterministic inputs: the synthetic hinge models of `musclewrap::bench` and the K2 grid.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use musclewrap::bench::synthetic_model;
 use musclewrap::eval::{DeviceChoice, Evaluator};
 use musclewrap::gpu::batch::{gpu_line, BatchRunner};
+use musclewrap::gpu::lean::LeanRunner;
 use musclewrap::gpu::GpuContext;
 use musclewrap::kinematics::body_frames;
 use musclewrap::model::{file, GridAxis, Model};
@@ -72,6 +74,24 @@ fn bench(c: &mut Criterion) {
             b.iter_custom(|iters| {
                 std::time::Duration::from_secs_f64(
                     runner.time_dispatch(&ctx, &frames, &[], iters as usize).unwrap() * iters as f64,
+                )
+            })
+        });
+    }
+    g.finish();
+
+    // The lean kernel (lengths and status: what the Evaluator runs without moment arms).
+    let mut g = c.benchmark_group("gpu_dispatch_only_lean");
+    g.sample_size(10);
+    for evals in [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000] {
+        let n_poses = evals / 64;
+        let mut runner = LeanRunner::new(&ctx, &cylinder, &cylinder.lines(), n_poses).unwrap();
+        let poses = grid(&cylinder, n_poses).swap_remove(0).values;
+        g.throughput(Throughput::Elements((n_poses * 64) as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(evals), &evals, |b, _| {
+            b.iter_custom(|iters| {
+                std::time::Duration::from_secs_f64(
+                    runner.time_dispatch(&ctx, &cylinder, &poses, n_poses, iters as usize).unwrap() * iters as f64,
                 )
             })
         });

@@ -4,9 +4,12 @@
 //! batch, on the GPU where a kernel exists for a line's obstacle set and on the CPU reference
 //! otherwise, and merges the two in order.
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
+use crate::gpu::lean::LeanRunner;
 use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
 use crate::lean::{self, LeanPlan};
@@ -145,7 +148,6 @@ fn fill_cpu(
     moments: &[usize],
     batch: &mut Batch,
 ) {
-    use rayon::prelude::*;
     if (which.is_empty() && lean.is_empty()) || batch.n_poses == 0 {
         return;
     }
@@ -201,9 +203,17 @@ pub enum DeviceChoice {
     Cpu,
 }
 
+/// The kernel the GPU lines run on.
+enum Runner {
+    /// Lengths and status only (shaders/lean.wgsl): runs without moment arms.
+    Lean(Box<LeanRunner>),
+    /// With moment arms (shaders/batch.wgsl).
+    Full(Box<BatchRunner>),
+}
+
 struct GpuPart {
     ctx: GpuContext,
-    runner: BatchRunner,
+    runner: Runner,
     on_gpu: Vec<usize>,
 }
 
@@ -281,7 +291,13 @@ impl<'m> Evaluator<'m> {
                 None => on_cpu.push(i),
             }
         }
-        let runner = match BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments) {
+        let gpu_lines: Vec<Line> = on_gpu.iter().map(|&i| lines[i].clone()).collect();
+        let runner = match moments.is_empty() {
+            true => LeanRunner::new(&ctx, model, &gpu_lines, max_chunk_poses.max(1)).map(|r| Runner::Lean(Box::new(r))),
+            false => BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments)
+                .map(|r| Runner::Full(Box::new(r))),
+        };
+        let runner = match runner {
             Ok(r) => r,
             // Auto falls back to the CPU when the GPU cannot take the model.
             Err(e) if choice == DeviceChoice::Auto => {
@@ -347,7 +363,20 @@ impl<'m> Evaluator<'m> {
 
     /// The most poses a chunk holds.
     pub fn chunk_poses(&self, wanted: usize) -> usize {
-        self.gpu.as_ref().map_or(wanted, |g| g.runner.max_poses().min(wanted)).max(1)
+        let most = |g: &GpuPart| match &g.runner {
+            Runner::Lean(r) => r.max_poses(),
+            Runner::Full(r) => r.max_poses(),
+        };
+        self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)
+    }
+
+    /// The kernel the GPU lines run on: `"lean"` (lengths and status) or `"full"` (with
+    /// moment arms); `None` on the CPU.
+    pub fn gpu_kernel(&self) -> Option<&'static str> {
+        self.gpu.as_ref().map(|g| match g.runner {
+            Runner::Lean(_) => "lean",
+            Runner::Full(_) => "full",
+        })
     }
 
     /// Evaluates every pose of `source`, chunk by chunk (at most `chunk_poses` poses each), and
@@ -370,17 +399,29 @@ impl<'m> Evaluator<'m> {
             if got > 0 {
                 match &mut self.gpu {
                     Some(g) => {
-                        let mut frames: Vec<Frame> = Vec::with_capacity(got * self.model.bodies.len());
-                        let mut motions = Vec::new();
-                        for k in 0..got {
-                            let q = &poses[k * n..(k + 1) * n];
-                            let f = body_frames(self.model, q);
-                            if !self.moments.is_empty() {
-                                motions.push(coordinate_motions(self.model, q, &f));
+                        let model = self.model;
+                        match &mut g.runner {
+                            Runner::Lean(r) => r.start(&g.ctx, model, &poses, got)?,
+                            Runner::Full(r) => {
+                                let frames: Vec<Frame> = (0..got)
+                                    .into_par_iter()
+                                    .flat_map_iter(|k| body_frames(model, &poses[k * n..(k + 1) * n]))
+                                    .collect();
+                                let per_pose = model.bodies.len();
+                                let motions: Vec<_> = if self.moments.is_empty() {
+                                    Vec::new()
+                                } else {
+                                    (0..got)
+                                        .into_par_iter()
+                                        .map(|k| {
+                                            let f = &frames[k * per_pose..(k + 1) * per_pose];
+                                            coordinate_motions(model, &poses[k * n..(k + 1) * n], f)
+                                        })
+                                        .collect()
+                                };
+                                r.start(&g.ctx, &frames, &motions)?
                             }
-                            frames.extend(f);
                         }
-                        g.runner.start(&g.ctx, &frames, &motions)?;
                         in_flight.push_back((next_first, got, poses));
                     }
                     None => {
@@ -411,7 +452,11 @@ impl<'m> Evaluator<'m> {
         let mut batch = Batch::zeros(n_poses, n_lines, n_m);
         fill_cpu(self.model, &self.lines, &self.lean, &self.on_cpu, poses, &self.moments, &mut batch);
         let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
-        let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        let out = match &mut g.runner {
+            Runner::Lean(r) => r.finish(&g.ctx)?,
+            Runner::Full(r) => r.finish(&g.ctx)?,
+        }
+        .ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
         if out.n_poses != n_poses {
             return Err(Error::Gpu(format!("chunk of {} poses came back for {n_poses}", out.n_poses)));
         }
@@ -423,7 +468,7 @@ impl<'m> Evaluator<'m> {
                 // No NaN leaves unflagged: a non-finite GPU length is re-evaluated on the CPU.
                 let arms = &out.moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
                 if length.is_finite() && arms.iter().all(|a| a.is_finite()) {
-                    batch.lengths[i] = length as f64;
+                    batch.lengths[i] = length;
                     batch.status[i] = (word & 0xff) as u8;
                     batch.flags[i] = (word >> 8) as u8;
                     for (dst, a) in batch.moment_arms[i * n_m..(i + 1) * n_m].iter_mut().zip(arms) {

@@ -192,6 +192,7 @@ pub fn run(
     let on_gpu = evaluator.on_gpu();
     let any_gpu = on_gpu.iter().any(|&g| g);
     let adapter = evaluator.adapter().map_or("CPU (f64)".to_string(), |a| a.to_string());
+    let gpu_kernel = evaluator.gpu_kernel();
 
     let write_lines_csv = || -> Result<PathBuf> {
         let mut csv = String::from("line,muscle,line_in_muscle,obstacle_set,origin_body,insertion_body\n");
@@ -400,6 +401,7 @@ pub fn run(
         "grid": grid_axes.map(|axes| axes.iter().map(|a| json!({"coordinate": model.coordinates[a.coordinate].name, "count": a.values.len(), "start_deg": a.values.first().map(|v| v.to_degrees()), "stop_deg": a.values.last().map(|v| v.to_degrees())})).collect::<Vec<_>>()),
         "counts": {"poses": n, "lines": n_lines, "muscles": model.muscles.len(), "evaluations": evaluations},
         "adapter": adapter,
+        "gpu_kernel": gpu_kernel,
         "device_per_obstacle_set": device_per_set,
         "line_devices": on_gpu.iter().map(|&g| if g { "gpu" } else { "cpu" }).collect::<Vec<_>>(),
         "line_t": lines.iter().map(|l| [l.t_origin, l.t_insertion]).collect::<Vec<_>>(),

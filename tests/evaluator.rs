@@ -68,7 +68,7 @@ fn a_chunked_cpu_run_equals_one_batch() {
     assert_eq!((a, sa, fa), (whole.lengths, whole.status, whole.flags));
 }
 
-/// Without moment arms the batch kernel runs too (its moment buffers are then empty).
+/// Without moment arms the GPU lines take the lean kernel (lengths and status only).
 #[test]
 fn the_gpu_runs_without_moment_arms() {
     if common::gpu_or_skip("the_gpu_runs_without_moment_arms").is_none() {
@@ -76,6 +76,7 @@ fn the_gpu_runs_without_moment_arms() {
     }
     let m = file::from_str(ARM, "arm.toml").unwrap();
     let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Gpu, 16, &[]).unwrap();
+    assert_eq!(ev.gpu_kernel(), Some("lean"));
     let mut source = PoseSource::Grid(Grid::new(&m, vec![parse_grid_arg(&m, "elbow_flexion=0:140:1").unwrap()]));
     let mut lengths = Vec::new();
     let mut poses = Vec::new();

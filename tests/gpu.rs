@@ -7,7 +7,8 @@ use common::cases::{self, Set};
 use common::{gpu_of, gpu_or_skip, point, rng};
 use musclewrap::gpu::cases::{CasePipelines, Entry};
 use musclewrap::gpu::layout::{
-    GpuCase, GpuCaseOut, GpuFrame, GpuLine, GpuParams, GpuPoint, KIND_CYLINDER, KIND_SPHERE,
+    GpuCase, GpuCaseOut, GpuFrame, GpuFrame34, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, KIND_CYLINDER,
+    KIND_SPHERE,
 };
 use musclewrap::gpu::{shaders, BackendChoice};
 use musclewrap::wrap::{cylinder, sphere, tangency};
@@ -39,7 +40,7 @@ fn every_kernel_parses_and_validates_without_a_gpu() {
 fn wgsl_structs_match_their_rust_twins() {
     use std::mem::{offset_of, size_of};
     type Fields = Vec<(&'static str, usize)>;
-    let expect: [(&str, usize, Fields); 7] = [
+    let expect: [(&str, usize, Fields); 10] = [
         (
             "Frame",
             size_of::<GpuFrame>(),
@@ -89,6 +90,28 @@ fn wgsl_structs_match_their_rust_twins() {
             ],
         ),
         ("Point", size_of::<GpuPoint>(), vec![("p", offset_of!(GpuPoint, p)), ("body", offset_of!(GpuPoint, body))]),
+        (
+            "LeanParams",
+            size_of::<GpuLeanParams>(),
+            vec![
+                ("n_poses", offset_of!(GpuLeanParams, n_poses)),
+                ("n_pieces", offset_of!(GpuLeanParams, n_pieces)),
+                ("frames_per_pose", offset_of!(GpuLeanParams, frames_per_pose)),
+            ],
+        ),
+        ("Frame34", size_of::<GpuFrame34>(), vec![("r0", 0), ("r1", 16), ("r2", 32)]),
+        (
+            "Piece",
+            size_of::<GpuPiece>(),
+            vec![
+                ("kind", offset_of!(GpuPiece, kind)),
+                ("radius", offset_of!(GpuPiece, radius)),
+                ("frame_p", offset_of!(GpuPiece, frame_p)),
+                ("frame_s", offset_of!(GpuPiece, frame_s)),
+                ("p", offset_of!(GpuPiece, p)),
+                ("s", offset_of!(GpuPiece, s)),
+            ],
+        ),
         ("Wrap", 0, vec![]),
     ];
     let mut seen = 0;
@@ -130,7 +153,7 @@ fn wgsl_structs_match_their_rust_twins() {
             assert_eq!(v, value, "{name}");
         }
     }
-    assert!(seen >= 6, "checked {seen} structs");
+    assert!(seen >= 9, "checked {seen} structs");
 }
 
 fn q32(v: Vector3<f64>) -> Vector3<f64> {
@@ -302,4 +325,186 @@ fn the_gl_backend_runs_a_kernel_too() {
     let w = cylinder::wrap_cylinder(1.0, v3(input[0].p), v3(input[0].s));
     assert_eq!(out[0].status & 0xff, 1);
     assert!((out[0].length as f64 - w.length).abs() < 1e-5 * w.length, "{} vs {}", out[0].length, w.length);
+}
+
+/// A model of seeded random lines over every kind the lean kernel takes: spheres and cylinders
+/// of either sign on three bodies (two hinges), straight lines, via points before and after
+/// the obstacle, and degenerate ones (an end point on the surface, P = S).
+fn lean_twin_model(seed: u64) -> String {
+    let mut rng = rng(seed);
+    let mut text = String::from(
+        r#"[model]
+name = "lean twin"
+units = "m"
+[[body]]
+name = "a"
+[[body]]
+name = "b"
+parent = "a"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "qb", default = 0.0, min = -180.0, max = 180.0 } ]
+[[body]]
+name = "c"
+parent = "b"
+joint = { type = "hinge", centre = [0.0, -1.0, 0.0], axis = [0.6, 0.0, 0.8] }
+coordinates = [ { name = "qc", default = 0.0, min = -90.0, max = 90.0 } ]
+[[obstacle]]
+name = "ball"
+body = "a"
+type = "sphere"
+radius = 0.5
+frame = { origin = [0.2, 0.1, -0.1] }
+[[obstacle]]
+name = "roller"
+body = "b"
+type = "cylinder"
+radius = 0.4
+frame = { origin = [0.0, -0.5, 0.1], x = [1.0, 0.0, 0.0], z = [0.0, 0.6, 0.8] }
+[[obstacle]]
+name = "back"
+body = "a"
+type = "cylinder"
+radius = -0.3
+frame = { origin = [-0.1, 0.0, 0.0], x = [0.0, 1.0, 0.0], z = [0.0, 0.0, 1.0] }
+[[obstacle]]
+name = "knob"
+body = "c"
+type = "sphere"
+radius = 0.25
+frame = { origin = [0.1, -1.2, 0.0] }
+"#,
+    );
+    let bodies = ["a", "b", "c"];
+    let obstacles = [("ball", "a"), ("roller", "b"), ("back", "a"), ("knob", "c")];
+    let p = |rng: &mut rand_chacha::ChaCha8Rng| {
+        let v = point(rng, 1.5);
+        format!("[{}, {}, {}]", v.x, v.y, v.z)
+    };
+    for k in 0..240 {
+        let (o_body, i_body) = (bodies[rng.random_range(0..3)], bodies[rng.random_range(0..3)]);
+        let obstacle = obstacles[k % 5 % 4];
+        let path = match k % 5 {
+            4 => String::new(),
+            _ => format!("{{ obstacle = \"{}\" }}", obstacle.0),
+        };
+        // Via points before or after the obstacle on every third line.
+        let path = match k % 3 {
+            0 => format!("{{ via = {}, body = \"{}\" }}, {path}", p(&mut rng), bodies[rng.random_range(0..3)]),
+            1 if !path.is_empty() => format!("{path}, {{ via = {}, body = \"{}\" }}", p(&mut rng), o_body),
+            _ => path,
+        };
+        let path = path.trim_matches([',', ' ']).to_string();
+        text.push_str(&format!(
+            "[[muscle]]\nname = \"m{k}\"\norigin = {{ body = \"{o_body}\", point = {} }}\ninsertion = {{ body = \"{i_body}\", point = {} }}\npath = [ {path} ]\n",
+            p(&mut rng),
+            p(&mut rng)
+        ));
+    }
+    // Degenerate: origin on the ball's surface; P = S on one body; through the ball's centre.
+    text.push_str(
+        r#"[[muscle]]
+name = "on_surface"
+origin = { body = "a", point = [0.7, 0.1, -0.1] }
+insertion = { body = "b", point = [-1.0, 0.5, 0.3] }
+path = [ { obstacle = "ball" } ]
+[[muscle]]
+name = "same_point"
+origin = { body = "b", point = [1.0, 1.0, 1.0] }
+insertion = { body = "b", point = [1.0, 1.0, 1.0] }
+path = [ { obstacle = "roller" } ]
+[[muscle]]
+name = "through_centre"
+origin = { body = "a", point = [1.2, 0.1, -0.1] }
+insertion = { body = "a", point = [-0.8, 0.1, -0.1] }
+path = [ { obstacle = "ball" } ]
+"#,
+    );
+    text
+}
+
+/// The lean kernel (lengths and status, the Evaluator's GPU path without moment arms) against
+/// the f64 CPU path line by line over a two-hinge sweep: lengths within max(1e-5 L, 1e-6 × 4),
+/// status and flags equal except where the f32 decision sits at a threshold, which is allowed
+/// only where the two lengths agree anyway (the onset of wrapping is continuous) or an end
+/// point lies within 1e-5 of the surface; flips counted and bounded; never a NaN.
+#[test]
+fn lean_kernel_matches_the_cpu_line_by_line() {
+    use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
+    use musclewrap::model::file;
+    use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+    let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_line_by_line") else { return };
+    let m = file::from_str(&lean_twin_model(31), "lean twin").unwrap();
+    let lines = m.lines();
+    let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, 50, &[]).unwrap();
+    assert_eq!(ev.gpu_kernel(), Some("lean"));
+    assert!(ev.on_gpu().iter().all(|&g| g), "every line has a closed form");
+    let axes = vec![parse_grid_arg(&m, "qb=-180:180:7.5").unwrap(), parse_grid_arg(&m, "qc=-90:90:30").unwrap()];
+    let (mut lengths, mut status, mut flags, mut poses) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let n_poses = ev
+        .run(&mut PoseSource::Grid(Grid::new(&m, axes)), 50, |c| {
+            lengths.extend(c.batch.lengths);
+            status.extend(c.batch.status);
+            flags.extend(c.batch.flags);
+            poses.extend_from_slice(c.poses);
+            Ok(())
+        })
+        .unwrap();
+    let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);
+    let (mut flips, mut wrapped, mut worst) = (0, 0, 0.0f64);
+    for i in 0..lengths.len() {
+        let (l, r) = (lengths[i], reference.lengths[i]);
+        assert!(l.is_finite(), "NaN at eval {i}");
+        let close = (l - r).abs() <= length_tol(r, 4.0);
+        if (status[i], flags[i]) != (reference.status[i], reference.flags[i]) {
+            let line = &lines[i % lines.len()];
+            let q = &poses[(i / lines.len()) * 2..(i / lines.len()) * 2 + 2];
+            let r = musclewrap::eval::evaluate_line(&m, line, q, &musclewrap::kinematics::body_frames(&m, q));
+            // The reference's own margin: an end point within 1e-5 of an obstacle's surface.
+            let near_surface = r.length.is_finite() && {
+                let frames = musclewrap::kinematics::body_frames(&m, q);
+                let form = line.closed_form(&m).unwrap();
+                form.wrap.is_some_and(|(after, o)| {
+                    let ob = &m.obstacles[o];
+                    let (radius, frame) = match &ob.shape {
+                        musclewrap::model::ObstacleShape::Sphere { radius, frame } => (*radius, frame),
+                        musclewrap::model::ObstacleShape::Cylinder { radius, frame } => (*radius, frame),
+                        _ => unreachable!(),
+                    };
+                    let placed = frames[ob.body].compose(frame);
+                    [after, after + 1].iter().any(|&k| {
+                        let (b, x) = form.points[k];
+                        let local = placed.to_local(&frames[b].to_parent(&x));
+                        let rho = if matches!(ob.shape, musclewrap::model::ObstacleShape::Sphere { .. }) {
+                            local.norm()
+                        } else {
+                            local.xy().norm()
+                        };
+                        (rho - radius.abs()).abs() < 1e-5 * radius.abs()
+                    })
+                })
+            };
+            assert!(
+                close || near_surface,
+                "eval {i}: status {} vs {} away from a threshold: {l} vs {r:?}",
+                status[i],
+                reference.status[i]
+            );
+            flips += 1;
+            continue;
+        }
+        assert!(close, "eval {i} (line {}): {l} vs {r}, status {}", i % lines.len(), status[i]);
+        worst = worst.max((l - r).abs() / r.max(1e-12));
+        wrapped += (status[i] == 1) as usize;
+    }
+    eprintln!(
+        "lean kernel on {}: {} evaluations, {wrapped} wrapped, {flips} status flips at a threshold, worst relative length error {worst:.2e}",
+        ctx.adapter,
+        lengths.len()
+    );
+    let inside = status.iter().filter(|&&s| s == 2).count();
+    let cutting = status.iter().zip(&flags).filter(|(&s, &f)| s == 0 && f != 0).count();
+    eprintln!("{inside} inside, {cutting} straight and cutting a cylinder");
+    assert!(wrapped * 10 > lengths.len(), "a good share wraps: {wrapped}");
+    assert!(inside > 0 && cutting > 0, "every status and the flag occur");
+    assert!(flips * 500 < lengths.len(), "{flips} flips");
 }

@@ -59,7 +59,7 @@ pub struct GpuChunk {
     /// Number of poses.
     pub n_poses: usize,
     /// Length per (pose, GPU line).
-    pub lengths: Vec<f32>,
+    pub lengths: Vec<f64>,
     /// Status code | flags << 8 per (pose, GPU line).
     pub status: Vec<u32>,
     /// Q and T per (pose, GPU line), when asked for.
@@ -366,7 +366,7 @@ impl BatchRunner {
         let moments = bytemuck::pod_collect_to_vec::<u8, f32>(&data[3]);
         let contacts = self.want_contacts.then(|| bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&data[2]));
         let status = bytemuck::pod_collect_to_vec::<u8, u32>(&data[1]);
-        let lengths = bytemuck::pod_collect_to_vec::<u8, f32>(&data[0]);
+        let lengths = bytemuck::cast_slice::<u8, f32>(&data[0]).iter().map(|&l| l as f64).collect();
         Ok(Some(GpuChunk { n_poses, lengths, status, contacts, moments }))
     }
 }

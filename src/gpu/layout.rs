@@ -148,3 +148,54 @@ pub struct GpuPoint {
     pub _pad: [u32; 3],
 }
 const _: () = assert!(std::mem::size_of::<GpuPoint>() == 32);
+
+/// WGSL `LeanParams` (shaders/lean.wgsl), a uniform.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLeanParams {
+    /// Poses in this dispatch.
+    pub n_poses: u32,
+    /// Pieces of the lines on the GPU.
+    pub n_pieces: u32,
+    /// Frames in each pose's table.
+    pub frames_per_pose: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuLeanParams>() == 16);
+
+/// WGSL `Frame34`: a rigid transform as three rows, each (row of the rotation, component of
+/// the translation), so that x ↦ (r0·(x, 1), r1·(x, 1), r2·(x, 1)).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame34 {
+    /// The rows.
+    pub rows: [[f32; 4]; 3],
+}
+const _: () = assert!(std::mem::size_of::<GpuFrame34>() == 48);
+
+impl From<&Frame> for GpuFrame34 {
+    fn from(f: &Frame) -> GpuFrame34 {
+        let row = |i: usize| [f.axes[(i, 0)] as f32, f.axes[(i, 1)] as f32, f.axes[(i, 2)] as f32, f.origin[i] as f32];
+        GpuFrame34 { rows: [row(0), row(1), row(2)] }
+    }
+}
+
+/// WGSL `Piece`: one straight segment or wrap of a line in the lean kernel, resident.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPiece {
+    /// `KIND_*`.
+    pub kind: u32,
+    /// Signed radius (0 for a straight segment).
+    pub radius: f32,
+    /// Index into a pose's frame table: P's body in the piece's frame.
+    pub frame_p: u32,
+    /// S's body in the piece's frame.
+    pub frame_s: u32,
+    /// P in its body's frame, w = 0.
+    pub p: [f32; 4],
+    /// S in its body's frame, w = 0.
+    pub s: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuPiece>() == 48);

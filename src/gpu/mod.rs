@@ -7,6 +7,7 @@
 pub mod batch;
 pub mod cases;
 pub mod layout;
+pub mod lean;
 pub mod shaders;
 
 use crate::error::{Error, Result};
@@ -206,6 +207,17 @@ impl GpuContext {
         buffers: &[(&wgpu::Buffer, u64)],
         index: Option<wgpu::SubmissionIndex>,
     ) -> Result<Vec<Vec<u8>>> {
+        self.with_mapped(buffers, index, |views| views.iter().map(|v| v.to_vec()).collect())
+    }
+
+    /// [`GpuContext::read_buffers`] without the copy: hands the mapped bytes of each buffer
+    /// (empty where `bytes` is 0) to `read`, then unmaps them.
+    pub fn with_mapped<T>(
+        &self,
+        buffers: &[(&wgpu::Buffer, u64)],
+        index: Option<wgpu::SubmissionIndex>,
+        read: impl FnOnce(&[&[u8]]) -> T,
+    ) -> Result<T> {
         let (tx, rx) = std::sync::mpsc::channel();
         let mut mapped = 0;
         for (k, (buffer, bytes)) in buffers.iter().enumerate() {
@@ -224,23 +236,24 @@ impl GpuContext {
             let (_, r) = rx.recv().map_err(|_| Error::Gpu("the GPU never answered a read".into()))?;
             r.map_err(|e| Error::Gpu(format!("mapping a result buffer: {e}")))?;
         }
-        let mut out = Vec::with_capacity(buffers.len());
+        let result = {
+            let views: std::result::Result<Vec<_>, _> = buffers
+                .iter()
+                .map(|(buffer, bytes)| (*bytes > 0).then(|| buffer.slice(..*bytes).get_mapped_range()).transpose())
+                .collect();
+            views.map(|views| {
+                let slices: Vec<&[u8]> = views.iter().map(|v| v.as_deref().unwrap_or(&[])).collect();
+                read(&slices)
+            })
+        };
+        // Unmapped whether or not every view could be read.
         for (buffer, bytes) in buffers {
-            if *bytes == 0 {
-                out.push(Vec::new());
-                continue;
+            if *bytes > 0 {
+                buffer.unmap();
             }
-            let data = {
-                let view = buffer
-                    .slice(..*bytes)
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading a result buffer: {e}")))?;
-                view.to_vec()
-            };
-            buffer.unmap();
-            out.push(data);
         }
-        Ok(out)
+        let result = result.map_err(|e| Error::Gpu(format!("reading a result buffer: {e}")))?;
+        Ok(result)
     }
 }
 

@@ -1,5 +1,6 @@
 //! The WGSL sources, included and assembled in one place: every kernel is the shared modules
-//! (types, tangency, sphere, cylinder) followed by its own entry-point file.
+//! (types, tangency, sphere, cylinder) followed by its own entry-point file, except the lean
+//! kernel, which needs only the shared types.
 
 /// Shared types and constants.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
@@ -13,6 +14,8 @@ pub const CYLINDER: &str = include_str!("../../shaders/cylinder.wgsl");
 pub const CASES: &str = include_str!("../../shaders/cases.wgsl");
 /// Entry point `evaluate`.
 pub const BATCH: &str = include_str!("../../shaders/batch.wgsl");
+/// Entry point `evaluate_lean`.
+pub const LEAN: &str = include_str!("../../shaders/lean.wgsl");
 
 /// A kernel: its name, its assembled source and its entry points.
 pub struct Kernel {
@@ -38,7 +41,12 @@ pub fn batch() -> Kernel {
     Kernel { name: "batch", source: assemble(BATCH), entry_points: &["evaluate"] }
 }
 
+/// The lean batch kernel (lengths and status only): the shared types and its own file.
+pub fn lean() -> Kernel {
+    Kernel { name: "lean", source: [COMMON, LEAN].join("\n"), entry_points: &["evaluate_lean"] }
+}
+
 /// Every kernel, for the tests that compile and reflect them all.
 pub fn all() -> Vec<Kernel> {
-    vec![cases(), batch()]
+    vec![cases(), batch(), lean()]
 }

@@ -1,0 +1,122 @@
+// The lean batch kernel: length and status word of every (pose, piece) of the lines, nothing
+// else (no contact points, no moment arms: those take the full kernel, batch.wgsl). CPU twin:
+// src/lean.rs, the same reduction of Appendices C and D to one arctangent (its module doc
+// derives it), here in f32. Rust twins of the structs: src/gpu/layout.rs (GpuLeanParams,
+// GpuFrame34, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
+//
+// A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
+// between two end points fixed on bodies. Per pose the host uploads a table of rigid
+// transforms: every frame a piece needs its end points in (the obstacle's frame for a wrap,
+// P's body frame for a straight segment, whose length does not depend on the frame). One
+// invocation per (pose, piece), with no loop and no branch: on a software adapter (lavapipe)
+// the lanes of a SIMD batch run every branch that any of them takes, and every load is per
+// lane, so the kernel loads two frames and one piece and computes both obstacle sets' closed
+// form as one.
+
+struct LeanParams {
+    n_poses: u32,
+    n_pieces: u32,
+    frames_per_pose: u32,
+    _pad0: u32,
+}
+
+// A rigid transform as three rows (row i of the rotation, component i of the translation).
+struct Frame34 {
+    r0: vec4<f32>,
+    r1: vec4<f32>,
+    r2: vec4<f32>,
+}
+
+struct Piece {
+    kind: u32,          // KIND_NONE, KIND_SPHERE, KIND_CYLINDER
+    radius: f32,        // signed for the cylinder
+    frame_p: u32,       // index into a pose's table: P's body in the piece's frame
+    frame_s: u32,       // S's body in the piece's frame
+    p: vec4<f32>,       // P in its body's frame; w unused
+    s: vec4<f32>,       // S in its body's frame; w unused
+}
+
+@group(0) @binding(0) var<uniform> params: LeanParams;
+@group(0) @binding(1) var<storage, read> pieces: array<Piece>;
+@group(0) @binding(2) var<storage, read> frames: array<Frame34>;      // n_poses × frames_per_pose
+@group(0) @binding(3) var<storage, read_write> out_length: array<f32>; // n_poses × n_pieces
+@group(0) @binding(4) var<storage, read_write> out_status: array<u32>;
+
+// Length and status code | FLAG_PIERCES << 8 of one piece.
+struct PieceOut {
+    length: f32,
+    word: u32,
+}
+
+fn apply(f: Frame34, x: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(f.r0.xyz, x) + f.r0.w, dot(f.r1.xyz, x) + f.r1.w, dot(f.r2.xyz, x) + f.r2.w);
+}
+
+// atan(y / x) in [0, π] for y ≥ 0 (0 when both are 0), branch-free: Cephes' atanf on the ratio
+// min/max ∈ [0, 1], reduced about tan(π/4) above tan(π/8). Twin: src/lean.rs, atan2_upper.
+fn atan2_upper(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let lo = min(y, ax);
+    let hi = max(y, ax);
+    let big = lo > 0.41421356 * hi;
+    let t = select(lo, lo - hi, big) / max(select(hi, lo + hi, big), 1.1754944e-38);
+    let z = t * t;
+    var a = (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * t + t;
+    a = select(a, a + 0.78539816, big);
+    a = select(a, 1.57079633 - a, y > ax);
+    return select(a, PI - a, x < 0.0);
+}
+
+// One piece in its frame, both obstacle sets in one branch-free form (src/lean.rs, planar,
+// sphere_lengths, cylinder_lengths). With ρ_P², ρ_S², P·S and the turn c from OP to OS in the
+// plane of wrapping (the sphere's plane of O, P and S (C.3), where c = |P × S| ≥ 0; the
+// cylinder's cross-section, where c = sgn(R)(P × S)_z), the tangent lengths |PQ|, |TS| are
+// (C.6), (C.7) / (D.1), (D.2), and e^{iφ} is, up to a positive factor,
+// (P·S + ic)(|R| − i|PQ|)(|R| − i|TS|): (A.2) holds when its imaginary part is ≥ 0.
+fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
+    let sphere = kind == KIND_SPHERE;
+    let plane = select(vec3<f32>(1.0, 1.0, 0.0), vec3<f32>(1.0), sphere);
+    let rho2_p = dot(p * plane, p);
+    let rho2_s = dot(s * plane, s);
+    let d = dot(p * plane, s);
+    let c = select((p.x * s.y - p.y * s.x) * sign(r), length(cross(p, s)), sphere);
+    let e = s - p;
+    let ra = abs(r);
+    let ap = sqrt(max(rho2_p - ra * ra, 0.0));
+    let as_ = sqrt(max(rho2_s - ra * ra, 0.0));
+    // e^{-i(α_P + α_S)} times ρ_P ρ_S, then e^{iφ} up to a positive factor.
+    let wr = ra * ra - ap * as_;
+    let wi = -ra * (ap + as_);
+    let zr = d * wr - c * wi;
+    let zi = d * wi + c * wr;
+    let planar = ap + as_ + ra * atan2_upper(max(zi, 0.0), zr);
+    let inside = kind != KIND_NONE && (rho2_p < ra * ra || rho2_s < ra * ra);
+    // P, O, S collinear with O outside PS: the sphere's plane is undefined and PS misses it.
+    let wraps = kind != KIND_NONE && zi >= 0.0 && !inside && !(sphere && c == 0.0 && d > 0.0);
+    // (D.3)-(D.7): the cylinder's unrolled straight line; the sphere's path is planar.
+    let dz = select(e.z, 0.0, sphere);
+    let l2 = select(dot(e, e), planar * planar + dz * dz, wraps);
+    // (D.6): does the cylinder's straight segment cut it? Its closest approach to the axis,
+    // without a division (src/lean.rs, cylinder_lengths); a straight sphere path never does.
+    let dd = dot(e.xy, e.xy);
+    let pd = dot(p.xy, e.xy);
+    let cuts = kind == KIND_CYLINDER && pd <= 0.0 && -pd <= dd && rho2_p * dd - pd * pd < ra * ra * dd;
+    let straight_word = select(STATUS_STRAIGHT, STATUS_STRAIGHT | (FLAG_PIERCES << 8u), cuts);
+    let word = select(select(straight_word, STATUS_WRAPPED, wraps), STATUS_INSIDE | (FLAG_PIERCES << 8u), inside);
+    return PieceOut(sqrt(l2), word);
+}
+
+@compute @workgroup_size(64)
+fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = gid.x + gid.y * nwg.x * 64u;
+    if (i >= params.n_poses * params.n_pieces) {
+        return;
+    }
+    let pose = i / params.n_pieces;
+    let piece = pieces[i - pose * params.n_pieces];
+    let t = pose * params.frames_per_pose;
+    let out = lean_piece(piece.kind, piece.radius, apply(frames[t + piece.frame_p], piece.p.xyz),
+                         apply(frames[t + piece.frame_s], piece.s.xyz));
+    out_length[i] = out.length;
+    out_status[i] = out.word;
+}

@@ -1,0 +1,340 @@
+//! The lean batch kernel's host side (`shaders/lean.wgsl`): lengths and status of the lines of
+//! [`Line::closed_form`], nothing else. The lines stay resident as runs of pieces (a straight
+//! segment, or a wrap over one sphere or cylinder); per chunk of poses the host uploads one
+//! table of rigid transforms per pose (every frame a piece needs its end points in, from the
+//! body frames), reads back one length and one status word per (pose, piece) and sums each
+//! line's pieces in f64. Two sets of buffers are in flight, as for the full kernel
+//! ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms are wanted.
+
+use rayon::prelude::*;
+use wgpu::util::DeviceExt;
+
+use super::batch::GpuChunk;
+use super::layout::{vec4, GpuFrame34, GpuLeanParams, GpuPiece, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
+use super::{shaders, GpuContext};
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+use crate::kinematics::body_frames;
+use crate::model::{Line, Model, ObstacleShape};
+
+/// A frame fixed on a body: the body and the frame in the body's frame.
+type Placed = (usize, Frame);
+
+/// The resident description of the lean lines and of their per-pose frame table.
+#[derive(Clone, Debug, Default)]
+pub struct LeanLines {
+    /// The pieces of each line.
+    lines: Vec<std::ops::Range<usize>>,
+    pieces: Vec<GpuPiece>,
+    /// Frames fixed on bodies that the table is built from, each placed once per pose.
+    placed: Vec<Placed>,
+    /// Table entry k is placed[y]⁻¹ ∘ placed[x], for (x, y) = table[k].
+    table: Vec<(usize, usize)>,
+}
+
+impl LeanLines {
+    /// The pieces of `lines`, each of which must have a closed form.
+    pub fn new(model: &Model, lines: &[Line]) -> Result<LeanLines> {
+        let mut plan = LeanLines::default();
+        for line in lines {
+            let form = line.closed_form(model).ok_or_else(|| {
+                Error::Gpu(format!(
+                    "line {} of muscle {} has no closed form for the lean kernel",
+                    line.index_in_muscle, line.muscle
+                ))
+            })?;
+            let first = plan.pieces.len();
+            for (k, pair) in form.points.windows(2).enumerate() {
+                let ((body_p, p), (body_s, s)) = (pair[0], pair[1]);
+                let wrap = form.wrap.filter(|&(after, _)| after == k).map(|(_, o)| &model.obstacles[o]);
+                // A wrap in its obstacle's frame; a straight segment in P's body frame.
+                let (kind, radius, y) = match wrap {
+                    None => (KIND_NONE, 0.0, (body_p, Frame::IDENTITY)),
+                    Some(o) => match &o.shape {
+                        ObstacleShape::Sphere { radius, frame } => (KIND_SPHERE, *radius, (o.body, *frame)),
+                        ObstacleShape::Cylinder { radius, frame } => (KIND_CYLINDER, *radius, (o.body, *frame)),
+                        _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
+                    },
+                };
+                let y = plan.place(y);
+                let (xp, xs) = (plan.place((body_p, Frame::IDENTITY)), plan.place((body_s, Frame::IDENTITY)));
+                let (frame_p, frame_s) = (plan.entry((xp, y)), plan.entry((xs, y)));
+                plan.pieces.push(GpuPiece { kind, radius: radius as f32, frame_p, frame_s, p: vec4(&p), s: vec4(&s) });
+            }
+            plan.lines.push(first..plan.pieces.len());
+        }
+        Ok(plan)
+    }
+
+    fn place(&mut self, key: Placed) -> usize {
+        self.placed.iter().position(|p| *p == key).unwrap_or_else(|| {
+            self.placed.push(key);
+            self.placed.len() - 1
+        })
+    }
+
+    fn entry(&mut self, key: (usize, usize)) -> u32 {
+        let k = self.table.iter().position(|&t| t == key).unwrap_or_else(|| {
+            self.table.push(key);
+            self.table.len() - 1
+        });
+        k as u32
+    }
+
+    /// Frames in each pose's table.
+    pub fn frames_per_pose(&self) -> usize {
+        self.table.len()
+    }
+
+    /// Writes the table of one pose with body frames `frames` into `out`.
+    fn fill_table(&self, frames: &[Frame], placed: &mut Vec<Frame>, out: &mut [GpuFrame34]) {
+        placed.clear();
+        placed.extend(self.placed.iter().map(|(body, f)| {
+            if *f == Frame::IDENTITY {
+                frames[*body]
+            } else {
+                frames[*body].compose(f)
+            }
+        }));
+        for (o, &(x, y)) in out.iter_mut().zip(&self.table) {
+            let (a, b) = (&placed[y], &placed[x]);
+            *o = GpuFrame34::from(&Frame { origin: a.to_local(&b.origin), axes: a.axes.tr_mul(&b.axes) });
+        }
+    }
+
+    /// Per (pose, line): the sum of its pieces' lengths (f64), their highest status and the
+    /// union of their flags, from the kernel's answers per (pose, piece).
+    fn lines_of(&self, n_poses: usize, lengths: &[f32], words: &[u32]) -> GpuChunk {
+        let (n_lines, n_pieces) = (self.lines.len(), self.pieces.len());
+        let mut chunk = GpuChunk {
+            n_poses,
+            lengths: vec![0.0; n_poses * n_lines],
+            status: vec![0; n_poses * n_lines],
+            contacts: None,
+            moments: Vec::new(),
+        };
+        for (k, (length, status)) in chunk.lengths.chunks_mut(n_lines).zip(chunk.status.chunks_mut(n_lines)).enumerate()
+        {
+            let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
+            for (j, range) in self.lines.iter().enumerate() {
+                length[j] = l[range.clone()].iter().map(|&x| x as f64).sum();
+                status[j] =
+                    w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
+            }
+        }
+        chunk
+    }
+}
+
+struct Slot {
+    params: wgpu::Buffer,
+    frames: wgpu::Buffer,
+    length: wgpu::Buffer,
+    status: wgpu::Buffer,
+    read_length: wgpu::Buffer,
+    read_status: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+    in_flight: Option<(usize, wgpu::SubmissionIndex)>,
+}
+
+/// The resident lean lines and two buffer sets for the lean kernel.
+pub struct LeanRunner {
+    pipeline: wgpu::ComputePipeline,
+    plan: LeanLines,
+    slots: [Slot; 2],
+    /// The frame tables of the chunk being started, kept between chunks.
+    table: Vec<GpuFrame34>,
+    max_poses: usize,
+    next_slot: usize,
+}
+
+impl LeanRunner {
+    /// Uploads `lines` (each of which must have a closed form: an error names the first that
+    /// has not) and sizes chunks of at most `max_poses` poses to the device's limits.
+    pub fn new(ctx: &GpuContext, model: &Model, lines: &[Line], max_poses: usize) -> Result<LeanRunner> {
+        let plan = LeanLines::new(model, lines)?;
+        let (per_pose, n_pieces) = (plan.frames_per_pose(), plan.pieces.len().max(1));
+        let binding = ctx.max_storage_binding();
+        let per_pose_bytes = ((per_pose * std::mem::size_of::<GpuFrame34>()).max(n_pieces * 4)) as u64;
+        let by_dispatch =
+            (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_pieces;
+        let max_poses = max_poses.min((binding / per_pose_bytes.max(1)) as usize).min(by_dispatch).max(1);
+        let storage = |label: &str, contents: &[u8]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        // Storage bindings may not be empty.
+        let no_piece = [GpuPiece::default()];
+        let pieces_buf = storage(
+            "lean pieces",
+            bytemuck::cast_slice(if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] }),
+        );
+        let pipeline = ctx.pipeline(&shaders::lean(), "evaluate_lean")?;
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(48),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let evals = (max_poses * n_pieces) as u64;
+        let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+        let make_slot = |k: usize| {
+            let params = buffer("lean params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let frames = buffer(
+                "lean frames",
+                (max_poses * per_pose * std::mem::size_of::<GpuFrame34>()) as u64,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            let length = buffer("lean lengths", evals * 4, out);
+            let status = buffer("lean status", evals * 4, out);
+            let read_length = buffer("lean read lengths", evals * 4, read);
+            let read_status = buffer("lean read status", evals * 4, read);
+            let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(if k == 0 { "lean 0" } else { "lean 1" }),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: pieces_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: frames.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: length.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 4, resource: status.as_entire_binding() },
+                ],
+            });
+            Slot { params, frames, length, status, read_length, read_status, bind, in_flight: None }
+        };
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let slots = [make_slot(0), make_slot(1)];
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("setting up the lean kernel's buffers: {e}")));
+        }
+        Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses, next_slot: 0 })
+    }
+
+    /// The most poses one chunk takes.
+    pub fn max_poses(&self) -> usize {
+        self.max_poses
+    }
+
+    /// Frames in each pose's table.
+    pub fn frames_per_pose(&self) -> usize {
+        self.plan.frames_per_pose()
+    }
+
+    /// (x, y) workgroups for `n_poses`, and the parameters of that dispatch.
+    fn dispatch(&self, ctx: &GpuContext, n_poses: usize) -> ((u32, u32), GpuLeanParams) {
+        let params = GpuLeanParams {
+            n_poses: n_poses as u32,
+            n_pieces: self.plan.pieces.len() as u32,
+            frames_per_pose: self.plan.frames_per_pose() as u32,
+            _pad: 0,
+        };
+        (ctx.dispatch_size(n_poses * self.plan.pieces.len()), params)
+    }
+
+    /// Builds the frame tables of a chunk of `n_poses` poses (`poses`: row-major, one value per
+    /// model coordinate, radians) from their body frames, uploads them and starts the kernel.
+    /// At most two chunks are in flight: [`LeanRunner::finish`] the oldest first.
+    pub fn start(&mut self, ctx: &GpuContext, model: &Model, poses: &[f64], n_poses: usize) -> Result<()> {
+        let n = model.coordinates.len();
+        if n_poses > self.max_poses || n_poses == 0 || poses.len() != n_poses * n {
+            return Err(Error::Gpu(format!(
+                "a chunk of {n_poses} poses in {} values (at most {} poses fit)",
+                poses.len(),
+                self.max_poses
+            )));
+        }
+        if self.slots[self.next_slot].in_flight.is_some() {
+            return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
+        }
+        let per_pose = self.plan.frames_per_pose();
+        self.table.resize(n_poses * per_pose, GpuFrame34::default());
+        if per_pose > 0 {
+            let plan = &self.plan;
+            self.table.par_chunks_mut(per_pose).enumerate().for_each_init(Vec::new, |placed, (k, out)| {
+                plan.fill_table(&body_frames(model, &poses[k * n..(k + 1) * n]), placed, out)
+            });
+        }
+        let ((x, y), params) = self.dispatch(ctx, n_poses);
+        let slot = &mut self.slots[self.next_slot];
+        ctx.queue.write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+        ctx.queue.write_buffer(&slot.frames, 0, bytemuck::cast_slice(&self.table));
+        let evals = (n_poses * self.plan.pieces.len()) as u64;
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lean") });
+        if evals > 0 {
+            {
+                let mut pass = encoder
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lean"), timestamp_writes: None });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &slot.bind, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            encoder.copy_buffer_to_buffer(&slot.length, 0, &slot.read_length, 0, evals * 4);
+            encoder.copy_buffer_to_buffer(&slot.status, 0, &slot.read_status, 0, evals * 4);
+        }
+        let index = ctx.queue.submit([encoder.finish()]);
+        slot.in_flight = Some((n_poses, index));
+        self.next_slot = 1 - self.next_slot;
+        Ok(())
+    }
+
+    /// Benchmarks the kernel alone: uploads one chunk (as for [`LeanRunner::start`]) once, then
+    /// runs `repeats` dispatches on it with no transfer in between and waits for them; returns
+    /// seconds per dispatch. Nothing may be in flight.
+    pub fn time_dispatch(
+        &mut self,
+        ctx: &GpuContext,
+        model: &Model,
+        poses: &[f64],
+        n_poses: usize,
+        repeats: usize,
+    ) -> Result<f64> {
+        self.start(ctx, model, poses, n_poses)?;
+        self.finish(ctx)?;
+        let slot = &self.slots[1 - self.next_slot];
+        let ((x, y), _) = self.dispatch(ctx, n_poses);
+        let begin = std::time::Instant::now();
+        let mut last = None;
+        for _ in 0..repeats.max(1) {
+            let mut encoder = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lean dispatch only") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("lean dispatch only"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &slot.bind, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            last = Some(ctx.queue.submit([encoder.finish()]));
+        }
+        ctx.device
+            .poll(wgpu::PollType::Wait { submission_index: last, timeout: None })
+            .map_err(|e| Error::Gpu(format!("waiting for dispatches: {e}")))?;
+        Ok(begin.elapsed().as_secs_f64() / repeats.max(1) as f64)
+    }
+
+    /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
+    pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
+        let order = [self.next_slot, 1 - self.next_slot];
+        let Some(k) = order.into_iter().find(|&k| self.slots[k].in_flight.is_some()) else {
+            return Ok(None);
+        };
+        let slot = &mut self.slots[k];
+        let (n_poses, index) = slot.in_flight.take().expect("checked");
+        let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
+        let plan = &self.plan;
+        let chunk =
+            ctx.with_mapped(&[(&slot.read_length, bytes), (&slot.read_status, bytes)], Some(index), |data| {
+                plan.lines_of(n_poses, bytemuck::cast_slice(data[0]), bytemuck::cast_slice(data[1]))
+            })?;
+        Ok(Some(chunk))
+    }
+}

@@ -124,7 +124,8 @@ fn atan2_upper(y: f64, x: f64) -> f64 {
     let big = lo > 0.66 * hi;
     let num = if big { lo - hi } else { lo };
     let den = if big { lo + hi } else { hi };
-    let t = num / den.max(f64::MIN_POSITIVE);
+    // den is 0 only when x = y = 0, where num is 0 too; a subnormal den is kept as it is.
+    let t = num / if den > 0.0 { den } else { 1.0 };
     let z = t * t;
     let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
     let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
@@ -463,7 +464,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for i in 0..=20_000 {
             let a = PI * i as f64 / 20_000.0;
-            for scale in [1e-3, 1.0, 7e4] {
+            for scale in [1e-310, 1e-3, 1.0, 7e4] {
                 let (y, x) = (scale * a.sin().max(0.0), scale * a.cos());
                 let (got, want) = (atan2_upper(y, x), y.atan2(x));
                 worst = worst.max((got - want).abs() / want.abs().max(1e-300));

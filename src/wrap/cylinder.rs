@@ -38,10 +38,23 @@ impl CylinderContacts {
 /// (D.4, D.5). `None` when P or S is inside the cylinder.
 #[inline]
 pub fn cylinder_contacts(r: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> Option<CylinderContacts> {
-    let (p2, s2) = (p.xy(), s.xy());
     // (D.1), (D.2)
-    let q2 = tangent_from_start(p2, r)?;
-    let t2 = tangent_to_end(s2, r)?;
+    let q2 = tangent_from_start(p.xy(), r)?;
+    let t2 = tangent_to_end(s.xy(), r)?;
+    Some(contacts_from_tangents(r, p, s, q2, t2))
+}
+
+/// [`cylinder_contacts`] from the tangent points Q and T of the cross-section, (D.1) from `p`
+/// and (D.2) to `s`, already known (a solver that moves one end point only keeps the other's).
+#[inline]
+pub fn contacts_from_tangents(
+    r: f64,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+    q2: Vector2<f64>,
+    t2: Vector2<f64>,
+) -> CylinderContacts {
+    let (p2, s2) = (p.xy(), s.xy());
     let swept = swept_angle(q2, t2, r);
     let pq = (p2.norm_squared() - r * r).max(0.0).sqrt();
     let ts = (s2.norm_squared() - r * r).max(0.0).sqrt();
@@ -51,12 +64,12 @@ pub fn cylinder_contacts(r: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> Option<C
     let dz = s.z - p.z;
     // (D.4), (D.5)
     let (qz, tz) = if total > 0.0 { (p.z + dz * pq / total, s.z - dz * ts / total) } else { (p.z, s.z) };
-    Some(CylinderContacts {
+    CylinderContacts {
         q: Vector3::new(q2.x, q2.y, qz),
         t: Vector3::new(t2.x, t2.y, tz),
         swept,
         lengths_xy: [pq, qt, ts],
-    })
+    }
 }
 
 impl CylinderContacts {

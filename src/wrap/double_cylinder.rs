@@ -8,8 +8,12 @@
 //! (E.1) to get Q and G, then to V from g (E.2) to S to get H and T, and asks that the computed
 //! H match the guess. H lies on V's surface, so we unknown it by its two surface coordinates
 //! (θ_H, z_H) and solve the two matching equations (arc length |R_V|·Δθ_H and Δz_H) with
-//! Newton's method, a forward-difference Jacobian and a backtracking line search; a step that
-//! fails falls back to the paper's own fixed-point step (the computed H as the next guess). The
+//! Newton's method and a backtracking line search; a step that fails falls back to the paper's
+//! own fixed-point step (the computed H as the next guess). The Jacobian is analytic: the chain
+//! H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6, D.4), each link differentiated in
+//! closed form below ([`end_moves`], [`start_moves`]), so that a step costs one pass rather than
+//! three; where a link degenerates (a point on a surface, a zero length) it is taken by forward
+//! differences instead. The
 //! third matching equation of the paper, the radial one, holds identically because the
 //! computed H is always on V's surface. Convergence: residual below
 //! [`TOLERANCE`]·(scale of the problem), at most [`MAX_ITERATIONS`] steps.
@@ -24,8 +28,11 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use super::cylinder::{cylinder_contacts, segment_cuts_cylinder, wrap_cylinder, CylinderContacts};
+use super::cylinder::{
+    contacts_from_tangents, cylinder_contacts, segment_cuts_cylinder, wrap_cylinder, CylinderContacts,
+};
 use super::tangency::is_inside;
+use super::tangency::{tangent_from_start, tangent_to_end};
 use super::{Cylinder, Solve, Status, WrapResult};
 
 /// Relative residual at which the coupled solve has converged.
@@ -60,9 +67,66 @@ impl Coupling {
 
 /// One pass of steps 2-3 of Appendix E from a guess of H = (θ_H, z_H) on V.
 struct Pass {
+    /// The guess H on V (V frame) and its image h in the U frame (E.1).
+    guess: Vector3<f64>,
+    h: Vector3<f64>,
     u: CylinderContacts,
+    /// T mapped into the V frame (E.2).
+    g: Vector3<f64>,
     v: CylinderContacts,
     residual: Vector2<f64>,
+}
+
+/// How T of the single cylinder of signed radius `r` from `p` to `s` (contacts `c`) moves when
+/// S moves by `ds`, P fixed; `None` where a derivative does not exist (S on the surface, a zero
+/// total length). In the cross-section T sits at the angle γ_T = β_S − sgn(r)·acos(|r|/ρ_S) of
+/// (B.7), β_S the angle of S; its z is (D.5), T_z = S_z − (S_z − P_z)·|TS|/total with
+/// total = |PQ| + |r|·swept + |TS| and swept = sgn(r)(γ_T − γ_Q).
+fn end_moves(
+    r: f64,
+    c: &CylinderContacts,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+    ds: &Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    let [pq, qt, ts] = c.lengths_xy;
+    let total = pq + qt + ts;
+    let rho2 = s.xy().norm_squared();
+    if ts <= 0.0 || total <= 0.0 {
+        return None;
+    }
+    let radial = s.x * ds.x + s.y * ds.y; // ρ dρ
+    let dgamma = ((s.x * ds.y - s.y * ds.x) - r * radial / ts) / rho2;
+    let dts = radial / ts;
+    let dtotal = r * dgamma + dts;
+    let dz = s.z - p.z;
+    let dtz = ds.z * (1.0 - ts / total) - dz * dts / total + dz * ts * dtotal / (total * total);
+    Some(Vector3::new(-c.t.y * dgamma, c.t.x * dgamma, dtz))
+}
+
+/// How Q of the single cylinder of signed radius `r` from `p` to `s` (contacts `c`) moves when
+/// P moves by `dp`, S fixed: (dγ_Q, dQ_z); `None` where a derivative does not exist. Q sits at
+/// γ_Q = β_P + sgn(r)·acos(|r|/ρ_P) of (B.6); its z is (D.4), Q_z = P_z + (S_z − P_z)·|PQ|/total.
+fn start_moves(
+    r: f64,
+    c: &CylinderContacts,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+    dp: &Vector3<f64>,
+) -> Option<(f64, f64)> {
+    let [pq, qt, ts] = c.lengths_xy;
+    let total = pq + qt + ts;
+    let rho2 = p.xy().norm_squared();
+    if pq <= 0.0 || total <= 0.0 {
+        return None;
+    }
+    let radial = p.x * dp.x + p.y * dp.y;
+    let dgamma = ((p.x * dp.y - p.y * dp.x) + r * radial / pq) / rho2;
+    let dpq = radial / pq;
+    let dtotal = dpq - r * dgamma;
+    let dz = s.z - p.z;
+    let dqz = dp.z * (1.0 - pq / total) + dz * dpq / total - dz * pq * dtotal / (total * total);
+    Some((dgamma, dqz))
 }
 
 struct Problem<'a> {
@@ -70,7 +134,18 @@ struct Problem<'a> {
     rv: f64,
     p_u: Vector3<f64>,
     s_v: Vector3<f64>,
+    /// (D.1) from P on U and (D.2) to S on V, the same in every pass.
+    q_u: Vector2<f64>,
+    t_v: Vector2<f64>,
     coupling: &'a Coupling,
+}
+
+impl<'a> Problem<'a> {
+    /// `None` when P is inside U or S inside V.
+    fn new(ru: f64, rv: f64, p_u: Vector3<f64>, s_v: Vector3<f64>, coupling: &'a Coupling) -> Option<Problem<'a>> {
+        let (q_u, t_v) = (tangent_from_start(p_u.xy(), ru)?, tangent_to_end(s_v.xy(), rv)?);
+        Some(Problem { ru, rv, p_u, s_v, q_u, t_v, coupling })
+    }
 }
 
 impl Problem<'_> {
@@ -80,13 +155,34 @@ impl Problem<'_> {
     }
 
     fn pass(&self, x: &Vector2<f64>) -> Option<Pass> {
-        let h = self.coupling.h_in_u(&self.point_on_v(x));
-        let u = cylinder_contacts(self.ru, &self.p_u, &h)?;
+        let guess = self.point_on_v(x);
+        let h = self.coupling.h_in_u(&guess);
+        // (D.2) to h on U, with (D.1) from P kept; (D.1) from g on V, with (D.2) to S kept.
+        let u = contacts_from_tangents(self.ru, &self.p_u, &h, self.q_u, tangent_to_end(h.xy(), self.ru)?);
         let g = self.coupling.g_in_v(&u.t);
-        let v = cylinder_contacts(self.rv, &g, &self.s_v)?;
-        let dtheta = wrap_pi(v.q.y.atan2(v.q.x) - x.x);
+        let v = contacts_from_tangents(self.rv, &g, &self.s_v, tangent_from_start(g.xy(), self.rv)?, self.t_v);
+        // The turn from the guess H to the computed H, in (−π, π].
+        let dtheta = (guess.x * v.q.y - guess.y * v.q.x).atan2(guess.x * v.q.x + guess.y * v.q.y);
         let residual = Vector2::new(self.rv.abs() * dtheta, v.q.z - x.y);
-        Some(Pass { u, v, residual })
+        Some(Pass { guess, h, u, g, v, residual })
+    }
+
+    /// The residual's Jacobian in (θ_H, z_H) by the chain rule through the pass; `None` where a
+    /// link has no derivative.
+    fn jacobian(&self, pass: &Pass) -> Option<Matrix2<f64>> {
+        let r = self.rv.abs();
+        // dH/dθ_H and dH/dz_H on V's surface.
+        let moves = [Vector3::new(-pass.guess.y, pass.guess.x, 0.0), Vector3::z()];
+        let mut jac = Matrix2::zeros();
+        for (k, dguess) in moves.iter().enumerate() {
+            let dh = self.coupling.m.tr_mul(dguess);
+            let dt = end_moves(self.ru, &pass.u, &self.p_u, &pass.h, &dh)?;
+            let dg = self.coupling.m * dt;
+            let (dgamma, dqz) = start_moves(self.rv, &pass.v, &pass.g, &self.s_v, &dg)?;
+            jac[(0, k)] = r * (dgamma - if k == 0 { 1.0 } else { 0.0 });
+            jac[(1, k)] = dqz - if k == 1 { 1.0 } else { 0.0 };
+        }
+        Some(jac)
     }
 
     /// Newton on the two H-matching equations; returns the last pass and the solve record.
@@ -140,6 +236,19 @@ impl Problem<'_> {
     }
 
     fn newton_step(&self, x: &Vector2<f64>, pass: &Pass, scale: f64) -> Option<Vector2<f64>> {
+        let jac = match self.jacobian(pass) {
+            Some(j) => j,
+            None => self.forward_differences(x, pass, scale)?,
+        };
+        // Cramer's rule: the 2 × 2 system J dx = −residual.
+        let det = jac.determinant();
+        let r = &pass.residual;
+        let dx = Vector2::new(jac[(0, 1)] * r.y - jac[(1, 1)] * r.x, jac[(1, 0)] * r.x - jac[(0, 0)] * r.y) / det;
+        (det != 0.0 && dx.iter().all(|c| c.is_finite())).then_some(dx)
+    }
+
+    /// The Jacobian by forward differences (a backward one where the forward pass fails).
+    fn forward_differences(&self, x: &Vector2<f64>, pass: &Pass, scale: f64) -> Option<Matrix2<f64>> {
         let steps = [1e-7, 1e-7 * scale];
         let mut jac = Matrix2::zeros();
         for k in 0..2 {
@@ -154,18 +263,7 @@ impl Problem<'_> {
             };
             jac.set_column(k, &(col / h));
         }
-        let dx = jac.lu().solve(&(-pass.residual))?;
-        dx.iter().all(|c| c.is_finite()).then_some(dx)
-    }
-}
-
-/// Angle folded into (−π, π].
-fn wrap_pi(a: f64) -> f64 {
-    let t = a.rem_euclid(std::f64::consts::TAU);
-    if t > std::f64::consts::PI {
-        t - std::f64::consts::TAU
-    } else {
-        t
+        Some(jac)
     }
 }
 
@@ -175,7 +273,7 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     let (ru, rv) = (u.radius(), v.radius());
     let (p_u, s_u, p_v, s_v) = (fu.to_local(p), fu.to_local(s), fv.to_local(p), fv.to_local(s));
     let inside = |x: &Vector3<f64>, r: f64| is_inside(x.xy().norm(), r);
-    let cuts = segment_cuts_cylinder(ru, &p_u, &s_u) || segment_cuts_cylinder(rv, &p_v, &s_v);
+    let cuts = || segment_cuts_cylinder(ru, &p_u, &s_u) || segment_cuts_cylinder(rv, &p_v, &s_v);
     if inside(&p_u, ru) || inside(&s_u, ru) || inside(&p_v, rv) || inside(&s_v, rv) {
         let mut w = WrapResult::straight(*p, *s, Status::Inside, true);
         w.solve = Some(Solve { iterations: 0, converged: true });
@@ -183,21 +281,27 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
         return w;
     }
     let coupling = Coupling::new(u, v);
-    let problem = Problem { ru, rv, p_u, s_v, coupling: &coupling };
+    // P and S are outside both cylinders (above), so the problem exists.
+    let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
     let scale = ru.abs() + rv.abs() + p_u.xy().norm() + s_v.xy().norm() + coupling.v_in_u.norm();
-    // Initial guess: H where the single cylinder V, seen from P, would be met first.
-    let start = match cylinder_contacts(rv, &p_v, &s_v) {
+    // Initial guess: H where the single cylinder V is met from where the single cylinder U,
+    // from P towards S, leaves (its T mapped by (E.2)), else from P itself.
+    let from = cylinder_contacts(ru, &p_u, &s_u).map_or(p_v, |c| coupling.g_in_v(&c.t));
+    let start = match cylinder_contacts(rv, &from, &s_v).or_else(|| cylinder_contacts(rv, &p_v, &s_v)) {
         Some(c) => Vector2::new(c.q.y.atan2(c.q.x), c.q.z),
         None => Vector2::new(0.0, 0.0),
     };
-    let (pass, solve) = problem.solve(start, scale);
+    let (pass, solve) = match &problem {
+        Some(problem) => problem.solve(start, scale),
+        None => (None, Solve { iterations: 0, converged: false }),
+    };
 
     let single_v = || wrap_cylinder(rv, p_v, s_v).map_points(|x| fv.to_parent(x));
     let single_u = || wrap_cylinder(ru, p_u, s_u).map_points(|x| fu.to_parent(x));
     let mut result = match pass.filter(|_| solve.converged) {
         Some(pass) if pass.u.active() && pass.v.active() => {
-            let pu = pass.u.path(&p_u, &problem.coupling.h_in_u(&pass.v.q));
-            let pv = pass.v.path(&problem.coupling.g_in_v(&pass.u.t), &s_v);
+            let pu = pass.u.path(&p_u, &coupling.h_in_u(&pass.v.q));
+            let pv = pass.v.path(&coupling.g_in_v(&pass.u.t), &s_v);
             let mut r = WrapResult::wrapped(
                 &[
                     *p,
@@ -230,7 +334,7 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
                     w
                 }
                 None => {
-                    let mut w = WrapResult::straight(*p, *s, Status::Straight, cuts);
+                    let mut w = WrapResult::straight(*p, *s, Status::Straight, cuts());
                     w.active = Some([false, false]);
                     w
                 }
@@ -239,4 +343,67 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     };
     result.solve = Some(solve);
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Frame;
+    use nalgebra::{Rotation3, Unit};
+
+    /// The analytic Jacobian against central differences of the pass, at random guesses H over
+    /// random pairs of cylinders (both signs of radius): within 1e-6 of the largest entry
+    /// (central differences with step 1e-6 are good to about 1e-9 here).
+    #[test]
+    fn analytic_jacobian_matches_central_differences() {
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut checked, mut worst) = (0, 0.0f64);
+        for _ in 0..400 {
+            let tilt =
+                Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(next(), next(), 1.0)), 0.5 * next());
+            let fu = Frame { origin: Vector3::zeros(), axes: Matrix3::identity() };
+            let fv = Frame { origin: Vector3::new(3.0 + next(), next(), next()), axes: tilt.into_inner() };
+            let (ru, rv) = ((1.0 + 0.5 * next()) * next().signum(), (1.0 + 0.5 * next()) * next().signum());
+            let (u, v) = (Cylinder::new("u", ru, fu).unwrap(), Cylinder::new("v", rv, fv).unwrap());
+            let coupling = Coupling::new(&u, &v);
+            let p = Vector3::new(-3.0 + next(), 2.0 * next(), 2.0 * next());
+            let s = fv.origin + Vector3::new(3.0 + next(), 2.0 * next(), 2.0 * next());
+            let Some(problem) = Problem::new(ru, rv, fu.to_local(&p), fv.to_local(&s), &coupling) else { continue };
+            let guess = Vector2::new(3.0 * next(), next());
+            let Some(pass) = problem.pass(&guess) else { continue };
+            let Some(jac) = problem.jacobian(&pass) else { continue };
+            let h = 1e-6;
+            let mut fd = Matrix2::zeros();
+            let mut ok = true;
+            for k in 0..2 {
+                let (mut a, mut b) = (guess, guess);
+                a[k] += h;
+                b[k] -= h;
+                match (problem.pass(&a), problem.pass(&b)) {
+                    (Some(pa), Some(pb)) => fd.set_column(k, &((pa.residual - pb.residual) / (2.0 * h))),
+                    _ => ok = false,
+                }
+            }
+            // Skip guesses next to a fold of the angle residual (±π) or of a swept angle (0, 2π).
+            if !ok || (fd - jac).norm() > 0.5 * fd.norm() {
+                let near_fold =
+                    [pass.u.swept, pass.v.swept].iter().any(|a| *a < 1e-3 || *a > std::f64::consts::TAU - 1e-3)
+                        || pass.residual[0].abs() > (std::f64::consts::PI - 1e-3) * rv.abs();
+                assert!(near_fold || !ok, "Jacobian {jac} vs differences {fd} at {guess:?}");
+                continue;
+            }
+            let err = (fd - jac).norm() / fd.norm().max(1e-12);
+            assert!(err < 1e-6, "Jacobian {jac} vs differences {fd} at {guess:?}: {err:e}");
+            worst = worst.max(err);
+            checked += 1;
+        }
+        assert!(checked > 300, "checked {checked}");
+        eprintln!("analytic Jacobian: {checked} guesses, worst relative difference {worst:.1e}");
+    }
 }

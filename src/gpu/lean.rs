@@ -113,6 +113,9 @@ impl LeanLines {
             contacts: None,
             moments: Vec::new(),
         };
+        if n_lines == 0 {
+            return chunk;
+        }
         for (k, (length, status)) in chunk.lengths.chunks_mut(n_lines).zip(chunk.status.chunks_mut(n_lines)).enumerate()
         {
             let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
@@ -333,8 +336,13 @@ impl LeanRunner {
         let plan = &self.plan;
         let chunk =
             ctx.with_mapped(&[(&slot.read_length, bytes), (&slot.read_status, bytes)], Some(index), |data| {
-                plan.lines_of(n_poses, bytemuck::cast_slice(data[0]), bytemuck::cast_slice(data[1]))
-            })?;
+                // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
+                match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
+                    _ if bytes == 0 => Ok(plan.lines_of(n_poses, &[], &[])),
+                    (Ok(lengths), Ok(words)) => Ok(plan.lines_of(n_poses, lengths, words)),
+                    _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
+                }
+            })??;
         Ok(Some(chunk))
     }
 }

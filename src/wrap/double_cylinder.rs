@@ -7,7 +7,8 @@
 //! The solve. Appendix E guesses H, applies the single cylinder algorithm to U from P to h
 //! (E.1) to get Q and G, then to V from g (E.2) to S to get H and T, and asks that the computed
 //! H match the guess. H lies on V's surface, so we unknown it by its two surface coordinates
-//! (θ_H, z_H) and solve the two matching equations (arc length |R_V|·Δθ_H and Δz_H) with
+//! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the arc
+//! length to second order, and Δz_H) with
 //! Newton's method and a backtracking line search; a step that fails falls back to the paper's
 //! own fixed-point step (the computed H as the next guess). The Jacobian is analytic: the chain
 //! H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6, D.4), each link differentiated in
@@ -161,9 +162,11 @@ impl Problem<'_> {
         let u = contacts_from_tangents(self.ru, &self.p_u, &h, self.q_u, tangent_to_end(h.xy(), self.ru)?);
         let g = self.coupling.g_in_v(&u.t);
         let v = contacts_from_tangents(self.rv, &g, &self.s_v, tangent_from_start(g.xy(), self.rv)?, self.t_v);
-        // The turn from the guess H to the computed H, in (−π, π].
-        let dtheta = (guess.x * v.q.y - guess.y * v.q.x).atan2(guess.x * v.q.x + guess.y * v.q.y);
-        let residual = Vector2::new(self.rv.abs() * dtheta, v.q.z - x.y);
+        // The turn Δ from the guess H to the computed H as 2|R|·tan(Δ/2) = 2|R|·(H × Q)/(R² + H·Q):
+        // |R|·Δ to second order at the root, monotonic on (−π, π), and no arctangent.
+        let r2 = self.rv * self.rv;
+        let half = (guess.x * v.q.y - guess.y * v.q.x) / (r2 + guess.x * v.q.x + guess.y * v.q.y);
+        let residual = Vector2::new(2.0 * self.rv.abs() * half, v.q.z - x.y);
         Some(Pass { guess, h, u, g, v, residual })
     }
 
@@ -179,7 +182,9 @@ impl Problem<'_> {
             let dt = end_moves(self.ru, &pass.u, &self.p_u, &pass.h, &dh)?;
             let dg = self.coupling.m * dt;
             let (dgamma, dqz) = start_moves(self.rv, &pass.v, &pass.g, &self.s_v, &dg)?;
-            jac[(0, k)] = r * (dgamma - if k == 0 { 1.0 } else { 0.0 });
+            // d(2|R| tan(Δ/2)) = |R| (1 + tan²(Δ/2)) dΔ.
+            let t = pass.residual.x / (2.0 * r);
+            jac[(0, k)] = r * (1.0 + t * t) * (dgamma - if k == 0 { 1.0 } else { 0.0 });
             jac[(1, k)] = dqz - if k == 1 { 1.0 } else { 0.0 };
         }
         Some(jac)
@@ -352,8 +357,8 @@ mod tests {
     use nalgebra::{Rotation3, Unit};
 
     /// The analytic Jacobian against central differences of the pass, at random guesses H over
-    /// random pairs of cylinders (both signs of radius): within 1e-6 of the largest entry
-    /// (central differences with step 1e-6 are good to about 1e-9 here).
+    /// random pairs of cylinders (both signs of radius): within 1e-6 relative (the extrapolated
+    /// differences are good to about 1e-9 here).
     #[test]
     fn analytic_jacobian_matches_central_differences() {
         let mut x: u64 = 0x2545_f491_4f6c_dd1d;
@@ -378,23 +383,29 @@ mod tests {
             let guess = Vector2::new(3.0 * next(), next());
             let Some(pass) = problem.pass(&guess) else { continue };
             let Some(jac) = problem.jacobian(&pass) else { continue };
-            let h = 1e-6;
+            // Beyond |Δ| = 168° 2|R| tan(Δ/2) is too steep for differences to check it.
+            if pass.residual[0].abs() > 20.0 * rv.abs() {
+                continue;
+            }
+            // Central differences at h and h/2, Richardson-extrapolated: O(h⁴).
             let mut fd = Matrix2::zeros();
             let mut ok = true;
             for k in 0..2 {
-                let (mut a, mut b) = (guess, guess);
-                a[k] += h;
-                b[k] -= h;
-                match (problem.pass(&a), problem.pass(&b)) {
-                    (Some(pa), Some(pb)) => fd.set_column(k, &((pa.residual - pb.residual) / (2.0 * h))),
+                let central = |h: f64| {
+                    let (mut a, mut b) = (guess, guess);
+                    a[k] += h;
+                    b[k] -= h;
+                    Some((problem.pass(&a)?.residual - problem.pass(&b)?.residual) / (2.0 * h))
+                };
+                match (central(1e-4), central(5e-5)) {
+                    (Some(d1), Some(d2)) => fd.set_column(k, &((4.0 * d2 - d1) / 3.0)),
                     _ => ok = false,
                 }
             }
-            // Skip guesses next to a fold of the angle residual (±π) or of a swept angle (0, 2π).
+            // Skip guesses next to a fold of a swept angle (0, 2π).
             if !ok || (fd - jac).norm() > 0.5 * fd.norm() {
                 let near_fold =
-                    [pass.u.swept, pass.v.swept].iter().any(|a| *a < 1e-3 || *a > std::f64::consts::TAU - 1e-3)
-                        || pass.residual[0].abs() > (std::f64::consts::PI - 1e-3) * rv.abs();
+                    [pass.u.swept, pass.v.swept].iter().any(|a| *a < 1e-3 || *a > std::f64::consts::TAU - 1e-3);
                 assert!(near_fold || !ok, "Jacobian {jac} vs differences {fd} at {guess:?}");
                 continue;
             }

@@ -30,11 +30,14 @@ struct Frame34 {
 struct Piece {
     kind: u32,          // KIND_NONE, KIND_SPHERE, KIND_CYLINDER
     radius: f32,        // signed for the cylinder
-    frame_p: u32,       // index into a pose's table: P's body in the piece's frame
-    frame_s: u32,       // S's body in the piece's frame
+    frame_p: u32,       // index into a pose's table: P's body in the piece's frame, or FIXED
+    frame_s: u32,       // S's body in the piece's frame, or FIXED
     p: vec4<f32>,       // P in its body's frame; w unused
     s: vec4<f32>,       // S in its body's frame; w unused
 }
+
+// An end point given in the piece's frame already (src/gpu/lean.rs, FIXED).
+const FIXED: u32 = 0xffffffffu;
 
 @group(0) @binding(0) var<uniform> params: LeanParams;
 @group(0) @binding(1) var<storage, read> pieces: array<Piece>;
@@ -115,8 +118,16 @@ fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     let pose = i / params.n_pieces;
     let piece = pieces[i - pose * params.n_pieces];
     let t = pose * params.frames_per_pose;
-    let out = lean_piece(piece.kind, piece.radius, apply(frames[t + piece.frame_p], piece.p.xyz),
-                         apply(frames[t + piece.frame_s], piece.s.xyz));
+    // An end point on the piece's own body comes in the piece's frame already (FIXED).
+    var p = piece.p.xyz;
+    if (piece.frame_p != FIXED) {
+        p = apply(frames[t + piece.frame_p], p);
+    }
+    var s = piece.s.xyz;
+    if (piece.frame_s != FIXED) {
+        s = apply(frames[t + piece.frame_s], s);
+    }
+    let out = lean_piece(piece.kind, piece.radius, p, s);
     out_length[i] = out.length;
     out_status[i] = out.word;
 }

@@ -154,6 +154,13 @@ fn wgsl_structs_match_their_rust_twins() {
         }
     }
     assert!(seen >= 9, "checked {seen} structs");
+    // The lean kernel's marker of an end point given in its piece's frame.
+    let m = module(&shaders::lean());
+    let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("FIXED")).expect("FIXED");
+    assert!(
+        matches!(m.global_expressions[c.init], naga::Expression::Literal(naga::Literal::U32(v)) if v == musclewrap::gpu::lean::FIXED),
+        "FIXED differs"
+    );
 }
 
 fn q32(v: Vector3<f64>) -> Vector3<f64> {

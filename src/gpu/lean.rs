@@ -16,9 +16,15 @@ use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::kinematics::body_frames;
 use crate::model::{Line, Model, ObstacleShape};
+use nalgebra::Vector3;
 
 /// A frame fixed on a body: the body and the frame in the body's frame.
 type Placed = (usize, Frame);
+
+/// `frame_p` / `frame_s` of an end point given in the piece's frame already (`FIXED` in
+/// shaders/lean.wgsl): it sits on the body of the obstacle it wraps, or of the straight piece's
+/// P, so no transform is needed per pose.
+pub const FIXED: u32 = u32::MAX;
 
 /// The resident description of the lean lines and of their per-pose frame table.
 #[derive(Clone, Debug, Default)]
@@ -56,9 +62,15 @@ impl LeanLines {
                         _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
                     },
                 };
-                let y = plan.place(y);
-                let (xp, xs) = (plan.place((body_p, Frame::IDENTITY)), plan.place((body_s, Frame::IDENTITY)));
-                let (frame_p, frame_s) = (plan.entry((xp, y)), plan.entry((xs, y)));
+                // An end point on the frame's own body is fixed in it: placed here, once.
+                let mut end = |body: usize, x: Vector3<f64>| match body == y.0 {
+                    true => (FIXED, y.1.to_local(&x)),
+                    false => {
+                        let (xb, yb) = (plan.place((body, Frame::IDENTITY)), plan.place(y));
+                        (plan.entry((xb, yb)), x)
+                    }
+                };
+                let ((frame_p, p), (frame_s, s)) = (end(body_p, p), end(body_s, s));
                 plan.pieces.push(GpuPiece { kind, radius: radius as f32, frame_p, frame_s, p: vec4(&p), s: vec4(&s) });
             }
             plan.lines.push(first..plan.pieces.len());

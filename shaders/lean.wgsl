@@ -2,7 +2,7 @@
 // else (no contact points, no moment arms: those take the full kernel, batch.wgsl). CPU twin:
 // src/lean.rs, the same reduction of Appendices C and D to one arctangent (its module doc
 // derives it), here in f32. Rust twins of the structs: src/gpu/layout.rs (GpuLeanParams,
-// GpuFrame34, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
+// GpuRigid, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
 //
 // A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
 // between two end points fixed on bodies. Per pose the host uploads a table of rigid
@@ -20,11 +20,11 @@ struct LeanParams {
     _pad0: u32,
 }
 
-// A rigid transform as three rows (row i of the rotation, component i of the translation).
-struct Frame34 {
-    r0: vec4<f32>,
-    r1: vec4<f32>,
-    r2: vec4<f32>,
+// A rigid transform x ↦ q x q* + t: a unit quaternion q (vector part xyz, scalar w) and a
+// translation t (w unused), 7 floats a frame to load rather than a matrix's 12.
+struct Rigid {
+    q: vec4<f32>,
+    t: vec4<f32>,
 }
 
 struct Piece {
@@ -41,7 +41,7 @@ const FIXED: u32 = 0xffffffffu;
 
 @group(0) @binding(0) var<uniform> params: LeanParams;
 @group(0) @binding(1) var<storage, read> pieces: array<Piece>;
-@group(0) @binding(2) var<storage, read> frames: array<Frame34>;      // n_poses × frames_per_pose
+@group(0) @binding(2) var<storage, read> frames: array<Rigid>;      // n_poses × frames_per_pose
 @group(0) @binding(3) var<storage, read_write> out_length: array<f32>; // n_poses × n_pieces
 @group(0) @binding(4) var<storage, read_write> out_status: array<u32>;
 
@@ -51,8 +51,9 @@ struct PieceOut {
     word: u32,
 }
 
-fn apply(f: Frame34, x: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(f.r0.xyz, x) + f.r0.w, dot(f.r1.xyz, x) + f.r1.w, dot(f.r2.xyz, x) + f.r2.w);
+fn apply(f: Rigid, x: vec3<f32>) -> vec3<f32> {
+    let u = 2.0 * cross(f.q.xyz, x);
+    return x + f.q.w * u + cross(f.q.xyz, u) + f.t.xyz;
 }
 
 // atan(y / x) in [0, π] for y ≥ 0 (0 when both are 0), branch-free: Cephes' atanf on the ratio

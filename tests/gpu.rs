@@ -7,7 +7,7 @@ use common::cases::{self, Set};
 use common::{gpu_of, gpu_or_skip, point, rng};
 use musclewrap::gpu::cases::{CasePipelines, Entry};
 use musclewrap::gpu::layout::{
-    GpuCase, GpuCaseOut, GpuFrame, GpuFrame34, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, KIND_CYLINDER,
+    GpuCase, GpuCaseOut, GpuFrame, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, GpuRigid, KIND_CYLINDER,
     KIND_SPHERE,
 };
 use musclewrap::gpu::{shaders, BackendChoice};
@@ -99,7 +99,7 @@ fn wgsl_structs_match_their_rust_twins() {
                 ("frames_per_pose", offset_of!(GpuLeanParams, frames_per_pose)),
             ],
         ),
-        ("Frame34", size_of::<GpuFrame34>(), vec![("r0", 0), ("r1", 16), ("r2", 32)]),
+        ("Rigid", size_of::<GpuRigid>(), vec![("q", offset_of!(GpuRigid, q)), ("t", offset_of!(GpuRigid, t))]),
         (
             "Piece",
             size_of::<GpuPiece>(),

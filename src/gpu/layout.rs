@@ -4,7 +4,7 @@
 //! reflects the shaders with naga and checks every size and member offset against these.
 
 use bytemuck::{Pod, Zeroable};
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 use crate::frame::Frame;
 
@@ -164,20 +164,23 @@ pub struct GpuLeanParams {
 }
 const _: () = assert!(std::mem::size_of::<GpuLeanParams>() == 16);
 
-/// WGSL `Frame34`: a rigid transform as three rows, each (row of the rotation, component of
-/// the translation), so that x ↦ (r0·(x, 1), r1·(x, 1), r2·(x, 1)).
+/// WGSL `Rigid` (shaders/lean.wgsl): a rigid transform x ↦ q x q* + t, the unit quaternion q
+/// as (x, y, z, w) and the translation t with w = 0.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuFrame34 {
-    /// The rows.
-    pub rows: [[f32; 4]; 3],
+pub struct GpuRigid {
+    /// Unit quaternion, vector part first.
+    pub q: [f32; 4],
+    /// Translation, w = 0.
+    pub t: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuFrame34>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuRigid>() == 32);
 
-impl From<&Frame> for GpuFrame34 {
-    fn from(f: &Frame) -> GpuFrame34 {
-        let row = |i: usize| [f.axes[(i, 0)] as f32, f.axes[(i, 1)] as f32, f.axes[(i, 2)] as f32, f.origin[i] as f32];
-        GpuFrame34 { rows: [row(0), row(1), row(2)] }
+impl From<&Frame> for GpuRigid {
+    /// `f`'s axes must be orthonormal (every [`Frame`] is).
+    fn from(f: &Frame) -> GpuRigid {
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(f.axes));
+        GpuRigid { q: [q.i as f32, q.j as f32, q.k as f32, q.w as f32], t: vec4(&f.origin) }
     }
 }
 

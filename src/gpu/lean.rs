@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::batch::GpuChunk;
-use super::layout::{vec4, GpuFrame34, GpuLeanParams, GpuPiece, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
+use super::layout::{vec4, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
 use super::{shaders, GpuContext};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
@@ -99,7 +99,7 @@ impl LeanLines {
     }
 
     /// Writes the table of one pose with body frames `frames` into `out`.
-    fn fill_table(&self, frames: &[Frame], placed: &mut Vec<Frame>, out: &mut [GpuFrame34]) {
+    fn fill_table(&self, frames: &[Frame], placed: &mut Vec<Frame>, out: &mut [GpuRigid]) {
         placed.clear();
         placed.extend(self.placed.iter().map(|(body, f)| {
             if *f == Frame::IDENTITY {
@@ -110,7 +110,7 @@ impl LeanLines {
         }));
         for (o, &(x, y)) in out.iter_mut().zip(&self.table) {
             let (a, b) = (&placed[y], &placed[x]);
-            *o = GpuFrame34::from(&Frame { origin: a.to_local(&b.origin), axes: a.axes.tr_mul(&b.axes) });
+            *o = GpuRigid::from(&Frame { origin: a.to_local(&b.origin), axes: a.axes.tr_mul(&b.axes) });
         }
     }
 
@@ -158,7 +158,7 @@ pub struct LeanRunner {
     plan: LeanLines,
     slots: [Slot; 2],
     /// The frame tables of the chunk being started, kept between chunks.
-    table: Vec<GpuFrame34>,
+    table: Vec<GpuRigid>,
     max_poses: usize,
     next_slot: usize,
 }
@@ -170,7 +170,7 @@ impl LeanRunner {
         let plan = LeanLines::new(model, lines)?;
         let (per_pose, n_pieces) = (plan.frames_per_pose(), plan.pieces.len().max(1));
         let binding = ctx.max_storage_binding();
-        let per_pose_bytes = ((per_pose * std::mem::size_of::<GpuFrame34>()).max(n_pieces * 4)) as u64;
+        let per_pose_bytes = ((per_pose * std::mem::size_of::<GpuRigid>()).max(n_pieces * 4)) as u64;
         let by_dispatch =
             (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_pieces;
         let max_poses = max_poses.min((binding / per_pose_bytes.max(1)) as usize).min(by_dispatch).max(1);
@@ -203,7 +203,7 @@ impl LeanRunner {
             let params = buffer("lean params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
             let frames = buffer(
                 "lean frames",
-                (max_poses * per_pose * std::mem::size_of::<GpuFrame34>()) as u64,
+                (max_poses * per_pose * std::mem::size_of::<GpuRigid>()) as u64,
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             );
             let length = buffer("lean lengths", evals * 4, out);
@@ -268,7 +268,7 @@ impl LeanRunner {
             return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
         }
         let per_pose = self.plan.frames_per_pose();
-        self.table.resize(n_poses * per_pose, GpuFrame34::default());
+        self.table.resize(n_poses * per_pose, GpuRigid::default());
         if per_pose > 0 {
             let plan = &self.plan;
             self.table.par_chunks_mut(per_pose).enumerate().for_each_init(Vec::new, |placed, (k, out)| {

@@ -15,10 +15,7 @@ use musclewrap::poses::{Grid, PoseSource};
 
 fn grid(model: &Model, n_poses: usize) -> Vec<GridAxis> {
     let c = &model.coordinates[0];
-    vec![GridAxis {
-        coordinate: 0,
-        values: (0..n_poses).map(|k| c.min + (c.max - c.min) * k as f64 / (n_poses.max(2) - 1) as f64).collect(),
-    }]
+    vec![GridAxis::spanning(0, c.min.to_degrees(), c.max.to_degrees(), n_poses)]
 }
 
 fn run(ev: &mut Evaluator, model: &Model, axes: &[GridAxis]) -> f64 {
@@ -67,8 +64,7 @@ fn bench(c: &mut Criterion) {
     for evals in [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000] {
         let n_poses = evals / 64;
         let mut runner = BatchRunner::new(&ctx, &cylinder, &lines, n_poses, false, &[]).unwrap();
-        let frames: Vec<_> =
-            grid(&cylinder, n_poses)[0].values.iter().flat_map(|&q| body_frames(&cylinder, &[q])).collect();
+        let frames: Vec<_> = grid(&cylinder, n_poses)[0].values().flat_map(|q| body_frames(&cylinder, &[q])).collect();
         g.throughput(Throughput::Elements((n_poses * 64) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(evals), &evals, |b, _| {
             b.iter_custom(|iters| {
@@ -86,7 +82,7 @@ fn bench(c: &mut Criterion) {
     for evals in [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000] {
         let n_poses = evals / 64;
         let mut runner = LeanRunner::new(&ctx, &cylinder, &cylinder.lines(), n_poses).unwrap();
-        let poses = grid(&cylinder, n_poses).swap_remove(0).values;
+        let poses: Vec<f64> = grid(&cylinder, n_poses)[0].values().collect();
         g.throughput(Throughput::Elements((n_poses * 64) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(evals), &evals, |b, _| {
             b.iter_custom(|iters| {
@@ -100,7 +96,7 @@ fn bench(c: &mut Criterion) {
 
     let k2 = file::k2_shoulder().unwrap();
     let axes = k2.sweep.clone();
-    let n = axes[0].values.len() * k2.lines().len();
+    let n = axes[0].len() * k2.lines().len();
     let mut g = c.benchmark_group("k2_sweep");
     g.sample_size(10);
     g.throughput(Throughput::Elements(n as u64));

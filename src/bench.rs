@@ -83,12 +83,8 @@ fn time_path(
     let n_poses = (evals / lines.len().max(1)).max(1);
     let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
     let c = &model.coordinates[coordinate];
-    let lo = model.sweep.first().and_then(|a| a.values.first().copied()).unwrap_or(c.min);
-    let hi = model.sweep.first().and_then(|a| a.values.last().copied()).unwrap_or(c.max);
-    let axis = crate::model::GridAxis {
-        coordinate,
-        values: (0..n_poses).map(|k| lo + (hi - lo) * k as f64 / (n_poses.max(2) - 1) as f64).collect(),
-    };
+    let (lo, hi) = model.sweep.first().map_or((c.min, c.max), |a| (a.value(0), a.value(a.len().saturating_sub(1))));
+    let axis = crate::model::GridAxis::spanning(coordinate, lo.to_degrees(), hi.to_degrees(), n_poses);
     let mut ev = Evaluator::new(model, lines.to_vec(), device, 1 << 16, &[])?;
     let pool = match threads {
         Some(t) => Some(

@@ -30,7 +30,7 @@ pub struct Grid {
 impl Grid {
     /// A grid over `axes`, every other coordinate at its default.
     pub fn new(model: &Model, axes: Vec<GridAxis>) -> Grid {
-        let total = axes.iter().map(|a| a.values.len()).product();
+        let total = axes.iter().map(|a| a.len()).product();
         Grid { axes, base: model.default_pose(), next: 0, total }
     }
 
@@ -43,8 +43,8 @@ impl Grid {
     pub fn pose(&self, mut index: usize, out: &mut [f64]) {
         out.copy_from_slice(&self.base);
         for axis in self.axes.iter().rev() {
-            let n = axis.values.len();
-            out[axis.coordinate] = axis.values[index % n];
+            let n = axis.len();
+            out[axis.coordinate] = axis.value(index % n);
             index /= n;
         }
     }
@@ -113,7 +113,7 @@ pub fn out_of_range(model: &Model, axes: &[GridAxis]) -> Vec<String> {
     axes.iter()
         .filter_map(|a| {
             let c = &model.coordinates[a.coordinate];
-            let (lo, hi) = a.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+            let (lo, hi) = a.range();
             (lo < c.min - 1e-12 || hi > c.max + 1e-12).then(|| {
                 format!(
                     "{} goes from {:.3} to {:.3} degrees, outside its range [{}, {}]",

@@ -398,7 +398,7 @@ pub fn run(
         "moment_arm_units": format!("{} per radian", model.units.as_str()),
         "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "default_deg": c.default.to_degrees(), "min_deg": c.min.to_degrees(), "max_deg": c.max.to_degrees()})).collect::<Vec<_>>(),
         "swept": swept.iter().map(|&c| model.coordinates[c].name.clone()).collect::<Vec<_>>(),
-        "grid": grid_axes.map(|axes| axes.iter().map(|a| json!({"coordinate": model.coordinates[a.coordinate].name, "count": a.values.len(), "start_deg": a.values.first().map(|v| v.to_degrees()), "stop_deg": a.values.last().map(|v| v.to_degrees())})).collect::<Vec<_>>()),
+        "grid": grid_axes.map(|axes| axes.iter().map(|a| json!({"coordinate": model.coordinates[a.coordinate].name, "count": a.len(), "start_deg": a.value(0).to_degrees(), "stop_deg": a.value(a.len().saturating_sub(1)).to_degrees()})).collect::<Vec<_>>()),
         "counts": {"poses": n, "lines": n_lines, "muscles": model.muscles.len(), "evaluations": evaluations},
         "adapter": adapter,
         "gpu_kernel": gpu_kernel,

@@ -47,8 +47,8 @@ fn k2_has_the_line_counts_and_the_default_sweep() {
     // The default sweep: glenohumeral elevation only, clear of the Y-X-Y gimbal lock at 0°.
     assert_eq!(m.sweep.len(), 1);
     assert_eq!(m.coordinates[m.sweep[0].coordinate].name, "gh_elevation");
-    assert!(m.sweep[0].values.iter().all(|v| v.to_degrees() >= 4.9));
-    assert!(m.sweep[0].values.len() > 50);
+    assert!(m.sweep[0].values().all(|v| v.to_degrees() >= 4.9));
+    assert!(m.sweep[0].len() > 50);
 }
 
 fn line_of(m: &Model, muscle: &str, which: &str) -> [Vec<f64>; 3] {

@@ -665,8 +665,7 @@ pub fn check_grid(model: &Model, axes: &[GridAxis]) -> std::result::Result<(), S
         if axes[..k].iter().any(|b| b.coordinate == a.coordinate) {
             return Err(format!("coordinate \"{}\" appears in two grid axes", model.coordinates[a.coordinate].name));
         }
-        total =
-            total.checked_mul(a.values.len()).filter(|&t| t <= 1 << 40).ok_or("the grid has more than 2^40 poses")?;
+        total = total.checked_mul(a.len()).filter(|&t| t <= 1 << 40).ok_or("the grid has more than 2^40 poses")?;
     }
     Ok(())
 }
@@ -684,7 +683,7 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
     if !g.start.is_finite() || !g.stop.is_finite() {
         return Err(format!("{}: start {} and stop {} must be finite", g.coordinate, g.start, g.stop));
     }
-    let values: Vec<f64> = match (g.step, g.count) {
+    match (g.step, g.count) {
         (Some(step), None) => {
             if !(step.is_finite() && step > 0.0) {
                 return Err(format!("{}: step {step} must be > 0", g.coordinate));
@@ -697,21 +696,15 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
                     g.coordinate, g.start, g.stop
                 ));
             }
-            let n = steps as usize + 1;
             let dir = if span < 0.0 { -1.0 } else { 1.0 };
-            (0..n).map(|k| g.start + dir * step * k as f64).collect()
+            Ok(GridAxis::stepped(coordinate, g.start, dir * step, steps as usize + 1))
         }
         (None, Some(count)) => {
             if count == 0 || count > MAX_GRID_VALUES {
                 return Err(format!("{}: count {count} must lie in 1..={MAX_GRID_VALUES}", g.coordinate));
             }
-            if count == 1 {
-                vec![g.start]
-            } else {
-                (0..count).map(|k| g.start + (g.stop - g.start) * k as f64 / (count - 1) as f64).collect()
-            }
+            Ok(GridAxis::spanning(coordinate, g.start, g.stop, count))
         }
-        _ => return Err(format!("{}: give exactly one of step or count", g.coordinate)),
-    };
-    Ok(GridAxis { coordinate, values: values.into_iter().map(f64::to_radians).collect() })
+        _ => Err(format!("{}: give exactly one of step or count", g.coordinate)),
+    }
 }

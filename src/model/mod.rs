@@ -324,13 +324,57 @@ pub struct LiftOff {
     pub clearance: f64,
 }
 
-/// One axis of a grid sweep: a coordinate and its values (radians).
+/// One axis of a grid sweep: a coordinate and its evenly spaced values, each computed when it
+/// is asked for, so that a grid of 10^8 poses holds no list of them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridAxis {
     /// Index into [`Model::coordinates`].
     pub coordinate: usize,
-    /// The values it takes, in order.
-    pub values: Vec<f64>,
+    /// Value k is start + span·k / divisor, in degrees.
+    start: f64,
+    span: f64,
+    divisor: f64,
+    count: usize,
+}
+
+impl GridAxis {
+    /// `count` values from `start` in steps of `step` (degrees; a negative step goes down).
+    pub fn stepped(coordinate: usize, start: f64, step: f64, count: usize) -> GridAxis {
+        GridAxis { coordinate, start, span: step, divisor: 1.0, count }
+    }
+
+    /// `count` values from `start` to `stop`, both included (degrees); `start` alone when
+    /// `count` is 1.
+    pub fn spanning(coordinate: usize, start: f64, stop: f64, count: usize) -> GridAxis {
+        let (span, divisor) = if count > 1 { (stop - start, (count - 1) as f64) } else { (0.0, 1.0) };
+        GridAxis { coordinate, start, span, divisor, count }
+    }
+
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether it has no value.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Value `k` (radians).
+    pub fn value(&self, k: usize) -> f64 {
+        (self.start + self.span * k as f64 / self.divisor).to_radians()
+    }
+
+    /// Every value in order (radians).
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.count).map(|k| self.value(k))
+    }
+
+    /// The smallest and largest value (radians); the values are monotonic.
+    pub fn range(&self) -> (f64, f64) {
+        let (a, b) = (self.value(0), self.value(self.count.saturating_sub(1)));
+        (a.min(b), a.max(b))
+    }
 }
 
 impl Model {

@@ -203,6 +203,12 @@ pub enum DeviceChoice {
     Cpu,
 }
 
+/// Evaluations in a chunk on a software adapter (lavapipe, llvmpipe), which computes on the
+/// host's cores and memory: chunks whose buffers stay in cache, and in memory the allocator
+/// reuses rather than maps afresh, ran the lean path end to end 14 % faster on lavapipe than
+/// chunks of 65,536 poses (40.6 against 47.0 ns/eval, 64 cylinder lines; 5 % on the K2 lines).
+pub const SOFTWARE_CHUNK_EVALUATIONS: usize = 1 << 18;
+
 /// The kernel the GPU lines run on.
 enum Runner {
     /// Lengths and status only (shaders/lean.wgsl): runs without moment arms.
@@ -361,11 +367,18 @@ impl<'m> Evaluator<'m> {
         v
     }
 
-    /// The most poses a chunk holds.
+    /// The most poses a chunk holds: `wanted`, within the GPU's limits, and on a software
+    /// adapter at most [`SOFTWARE_CHUNK_EVALUATIONS`] evaluations.
     pub fn chunk_poses(&self, wanted: usize) -> usize {
-        let most = |g: &GpuPart| match &g.runner {
-            Runner::Lean(r) => r.max_poses(),
-            Runner::Full(r) => r.max_poses(),
+        let most = |g: &GpuPart| {
+            let limit = match &g.runner {
+                Runner::Lean(r) => r.max_poses(),
+                Runner::Full(r) => r.max_poses(),
+            };
+            match g.ctx.adapter.device_type.as_str() {
+                "Cpu" => limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1)),
+                _ => limit,
+            }
         };
         self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)
     }

@@ -8,10 +8,14 @@
 // between two end points fixed on bodies. Per pose the host uploads a table of rigid
 // transforms: every frame a piece needs its end points in (the obstacle's frame for a wrap,
 // P's body frame for a straight segment, whose length does not depend on the frame). One
-// invocation per (pose, piece), with no loop and no branch: on a software adapter (lavapipe)
-// the lanes of a SIMD batch run every branch that any of them takes, and every load is per
-// lane, so the kernel loads two frames and one piece and computes both obstacle sets' closed
-// form as one.
+// invocation per (pose, piece), with no loop, and the closed form of both obstacle sets computed
+// as one with no branch: on a software adapter (lavapipe) the lanes of a SIMD batch run every
+// branch that any of them takes, and every load is per lane, about 0.6 ns a float there. So a
+// piece loads itself and at most two frames of 7 floats; an end point on the piece's own body
+// (FIXED) loads none, behind the kernel's only two branches.
+//
+// f32 limits: products of four coordinates (ρ_P² ρ_S²) must stay finite, so coordinates up to
+// about 1e9 model units; a non-finite length is re-evaluated on the CPU by the host.
 
 struct LeanParams {
     n_poses: u32,
@@ -63,7 +67,9 @@ fn atan2_upper(y: f32, x: f32) -> f32 {
     let lo = min(y, ax);
     let hi = max(y, ax);
     let big = lo > 0.41421356 * hi;
-    let t = select(lo, lo - hi, big) / max(select(hi, lo + hi, big), 1.1754944e-38);
+    // The denominator is 0 only when x = y = 0, where the numerator is 0 too.
+    let den = select(hi, lo + hi, big);
+    let t = select(lo, lo - hi, big) / select(1.0, den, den > 0.0);
     let z = t * t;
     var a = (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * t + t;
     a = select(a, a + 0.78539816, big);

@@ -221,6 +221,8 @@ struct GpuPart {
     ctx: GpuContext,
     runner: Runner,
     on_gpu: Vec<usize>,
+    /// GPU results that came back non-finite and were evaluated again on the CPU.
+    fallbacks: usize,
 }
 
 /// One chunk of a run: the poses and every line's results at them.
@@ -285,23 +287,17 @@ impl<'m> Evaluator<'m> {
         let Some(ctx) = ctx else {
             return Ok(Evaluator::cpu_only(model, lines, moments));
         };
-        let mut on_gpu = Vec::new();
-        let mut on_cpu = Vec::new();
-        let mut descs = Vec::new();
-        for (i, line) in lines.iter().enumerate() {
-            match batch::gpu_line(model, line) {
-                Some(d) => {
-                    on_gpu.push(i);
-                    descs.push(d);
-                }
-                None => on_cpu.push(i),
-            }
-        }
+        // The GPU takes the lines with a closed form (Line::closed_form), the CPU the rest.
+        let (on_gpu, on_cpu): (Vec<usize>, Vec<usize>) =
+            (0..lines.len()).partition(|&i| lines[i].closed_form(model).is_some());
         let gpu_lines: Vec<Line> = on_gpu.iter().map(|&i| lines[i].clone()).collect();
         let runner = match moments.is_empty() {
             true => LeanRunner::new(&ctx, model, &gpu_lines, max_chunk_poses.max(1)).map(|r| Runner::Lean(Box::new(r))),
-            false => BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments)
-                .map(|r| Runner::Full(Box::new(r))),
+            false => {
+                let descs: Vec<_> = gpu_lines.iter().filter_map(|l| batch::gpu_line(model, l)).collect();
+                BatchRunner::new(&ctx, model, &descs, max_chunk_poses.max(1), false, &moments)
+                    .map(|r| Runner::Full(Box::new(r)))
+            }
         };
         let runner = match runner {
             Ok(r) => r,
@@ -337,7 +333,7 @@ impl<'m> Evaluator<'m> {
                 kinds.join(", ")
             );
         }
-        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu }), lean, on_cpu, moments })
+        Ok(Evaluator { model, lines, gpu: Some(GpuPart { ctx, runner, on_gpu, fallbacks: 0 }), lean, on_cpu, moments })
     }
 
     fn cpu_only(model: &'m Model, lines: Vec<Line>, moments: Vec<usize>) -> Evaluator<'m> {
@@ -381,6 +377,12 @@ impl<'m> Evaluator<'m> {
             }
         };
         self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)
+    }
+
+    /// How many GPU results so far came back non-finite (a length or a moment arm) and were
+    /// evaluated again on the CPU reference; 0 on the CPU.
+    pub fn gpu_fallbacks(&self) -> usize {
+        self.gpu.as_ref().map_or(0, |g| g.fallbacks)
     }
 
     /// The kernel the GPU lines run on: `"lean"` (lengths and status) or `"full"` (with
@@ -488,6 +490,7 @@ impl<'m> Evaluator<'m> {
                         *dst = *a as f64;
                     }
                 } else {
+                    g.fallbacks += 1;
                     let q = &poses[k * self.model.coordinates.len()..(k + 1) * self.model.coordinates.len()];
                     let frames = body_frames(self.model, q);
                     let r = evaluate_line(self.model, &self.lines[l], q, &frames);

@@ -155,10 +155,12 @@ fn planar(rho2_p: f64, rho2_s: f64, dot: f64, cross: f64, r: f64) -> (bool, bool
     // e^{iφ} up to a positive factor (module doc).
     let zr = dot * wr - cross * wi;
     let zi = dot * wi + cross * wr;
-    // (A.2): active when φ ∈ [0, π].
-    let active = zi >= 0.0;
+    // (A.2): active when φ ∈ [0, π]. Products that overflow (coordinates near 1e77) give a
+    // NaN wrapped length, which the caller re-evaluates, rather than a wrong straight one.
+    let finite = zr.is_finite() && zi.is_finite();
+    let active = zi >= 0.0 || !finite;
     let phi = atan2_upper(zi.max(0.0), zr);
-    (inside, active, ap + as_ + ra * phi)
+    (inside, active, if finite { ap + as_ + ra * phi } else { f64::NAN })
 }
 
 /// Defines a function from one body compiled three times, for AVX-512, for AVX2 and for the
@@ -402,8 +404,9 @@ impl LeanPlan {
     }
 
     /// Evaluates every lean line at one pose with body frames `frames`, calling `put(line,
-    /// result)` for each. A non-finite answer (only possible for coordinates near 1e75, where
-    /// the products overflow) is handed on as such for the caller to re-evaluate.
+    /// result)` for each. A non-finite answer (only possible for coordinates near 1e77, where
+    /// the products of `planar` overflow: it then gives NaN) is handed on as such for the caller
+    /// to re-evaluate.
     pub fn evaluate(&self, frames: &[Frame], scratch: &mut Scratch, mut put: impl FnMut(usize, LineResult)) {
         scratch.placed.clear();
         scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));

@@ -402,6 +402,7 @@ pub fn run(
         "counts": {"poses": n, "lines": n_lines, "muscles": model.muscles.len(), "evaluations": evaluations},
         "adapter": adapter,
         "gpu_kernel": gpu_kernel,
+        "gpu_fallbacks": evaluator.gpu_fallbacks(),
         "device_per_obstacle_set": device_per_set,
         "line_devices": on_gpu.iter().map(|&g| if g { "gpu" } else { "cpu" }).collect::<Vec<_>>(),
         "line_t": lines.iter().map(|l| [l.t_origin, l.t_insertion]).collect::<Vec<_>>(),

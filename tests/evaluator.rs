@@ -87,30 +87,26 @@ fn the_gpu_runs_without_moment_arms() {
         Ok(())
     })
     .unwrap();
+    assert_eq!(ev.gpu_fallbacks(), 0, "every GPU length is the kernel's own");
     let reference = evaluate_cpu(&m, &m.lines(), &poses, 141, &[]);
     for (a, b) in lengths.iter().zip(&reference.lengths) {
         assert!((a - b).abs() <= (1e-5 * b).max(1e-6 * 0.4), "{a} vs {b}");
     }
 }
 
-/// A model none of whose lines has a GPU kernel runs with `--device gpu` all the same: every
-/// line on the CPU reference, the GPU's chunks empty.
+/// A model none of whose lines has a GPU kernel runs with `--device gpu` all the same, on either
+/// kernel (with and without moment arms): every line on the CPU reference, the GPU's chunks
+/// empty.
 #[test]
 fn the_gpu_path_runs_a_model_with_no_gpu_line() {
     if common::gpu_or_skip("the_gpu_path_runs_a_model_with_no_gpu_line").is_none() {
         return;
     }
     let m = musclewrap::bench::synthetic_model("double_cylinder", 3).unwrap();
-    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Gpu, 16, &[]).unwrap();
-    assert!(ev.on_gpu().iter().all(|&g| !g));
-    let mut source = PoseSource::Grid(Grid::new(&m, vec![parse_grid_arg(&m, "q=-90:90:5").unwrap()]));
-    let (mut lengths, mut poses) = (Vec::new(), Vec::new());
-    ev.run(&mut source, 16, |c| {
-        lengths.extend(c.batch.lengths);
-        poses.extend_from_slice(c.poses);
-        Ok(())
-    })
-    .unwrap();
-    let reference = evaluate_cpu(&m, &m.lines(), &poses, poses.len(), &[]);
-    assert_eq!(lengths, reference.lengths);
+    for moments in [&[][..], &[0][..]] {
+        let Run { lengths, arms, poses, on_gpu, .. } = run_all(&m, DeviceChoice::Gpu, &["q=-90:90:5"], 16, moments);
+        assert!(on_gpu.iter().all(|&g| !g));
+        let reference = evaluate_cpu(&m, &m.lines(), &poses, poses.len(), moments);
+        assert_eq!((lengths, arms), (reference.lengths, reference.moment_arms));
+    }
 }

@@ -456,6 +456,8 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
             Ok(())
         })
         .unwrap();
+    // Every answer is the kernel's own: none came back non-finite and was redone on the CPU.
+    assert_eq!(ev.gpu_fallbacks(), 0);
     let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);
     let (mut flips, mut wrapped, mut worst) = (0, 0, 0.0f64);
     for i in 0..lengths.len() {

@@ -366,7 +366,7 @@ impl BatchRunner {
         let moments = bytemuck::pod_collect_to_vec::<u8, f32>(&data[3]);
         let contacts = self.want_contacts.then(|| bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&data[2]));
         let status = bytemuck::pod_collect_to_vec::<u8, u32>(&data[1]);
-        let lengths = bytemuck::cast_slice::<u8, f32>(&data[0]).iter().map(|&l| l as f64).collect();
+        let lengths = bytemuck::pod_collect_to_vec::<u8, f32>(&data[0]).into_iter().map(f64::from).collect();
         Ok(Some(GpuChunk { n_poses, lengths, status, contacts, moments }))
     }
 }

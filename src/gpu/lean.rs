@@ -174,6 +174,12 @@ impl LeanRunner {
         let by_dispatch =
             (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_pieces;
         let max_poses = max_poses.min((binding / per_pose_bytes.max(1)) as usize).min(by_dispatch).max(1);
+        let piece_bytes = (n_pieces * std::mem::size_of::<GpuPiece>()) as u64;
+        if piece_bytes.max(per_pose_bytes) > binding {
+            return Err(Error::Gpu(format!(
+                "{n_pieces} pieces and {per_pose} frames a pose do not fit one storage binding of {binding} bytes"
+            )));
+        }
         let storage = |label: &str, contents: &[u8]| {
             ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),

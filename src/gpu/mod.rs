@@ -219,41 +219,63 @@ impl GpuContext {
         read: impl FnOnce(&[&[u8]]) -> T,
     ) -> Result<T> {
         let (tx, rx) = std::sync::mpsc::channel();
-        let mut mapped = 0;
+        let mut requested = 0;
         for (k, (buffer, bytes)) in buffers.iter().enumerate() {
             if *bytes > 0 {
                 let tx = tx.clone();
                 buffer.slice(..*bytes).map_async(wgpu::MapMode::Read, move |r| {
                     let _ = tx.send((k, r));
                 });
-                mapped += 1;
+                requested += 1;
             }
         }
-        self.device
+        // Which buffers ended up mapped, so that each of them, and only they, are unmapped
+        // whatever goes wrong (unmapping one that is not mapped is an error of its own).
+        let mut mapped = vec![false; buffers.len()];
+        let waited = self
+            .device
             .poll(wgpu::PollType::Wait { submission_index: index, timeout: None })
-            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
-        for _ in 0..mapped {
-            let (_, r) = rx.recv().map_err(|_| Error::Gpu("the GPU never answered a read".into()))?;
-            r.map_err(|e| Error::Gpu(format!("mapping a result buffer: {e}")))?;
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")));
+        let mut failure = waited.err();
+        if failure.is_none() {
+            for _ in 0..requested {
+                match rx.recv() {
+                    Ok((k, Ok(()))) => mapped[k] = true,
+                    Ok((_, Err(e))) => {
+                        failure.get_or_insert(Error::Gpu(format!("mapping a result buffer: {e}")));
+                    }
+                    Err(_) => {
+                        failure.get_or_insert(Error::Gpu("the GPU never answered a read".into()));
+                    }
+                }
+            }
+        } else {
+            // Still pending: unmapping aborts them.
+            for (k, (_, bytes)) in buffers.iter().enumerate() {
+                mapped[k] = *bytes > 0;
+            }
         }
-        let result = {
-            let views: std::result::Result<Vec<_>, _> = buffers
-                .iter()
-                .map(|(buffer, bytes)| (*bytes > 0).then(|| buffer.slice(..*bytes).get_mapped_range()).transpose())
-                .collect();
-            views.map(|views| {
-                let slices: Vec<&[u8]> = views.iter().map(|v| v.as_deref().unwrap_or(&[])).collect();
-                read(&slices)
-            })
+        let result = match failure {
+            Some(e) => Err(e),
+            None => {
+                let views: std::result::Result<Vec<_>, _> = buffers
+                    .iter()
+                    .map(|(buffer, bytes)| (*bytes > 0).then(|| buffer.slice(..*bytes).get_mapped_range()).transpose())
+                    .collect();
+                views
+                    .map(|views| {
+                        let slices: Vec<&[u8]> = views.iter().map(|v| v.as_deref().unwrap_or(&[])).collect();
+                        read(&slices)
+                    })
+                    .map_err(|e| Error::Gpu(format!("reading a result buffer: {e}")))
+            }
         };
-        // Unmapped whether or not every view could be read.
-        for (buffer, bytes) in buffers {
-            if *bytes > 0 {
+        for ((buffer, _), &m) in buffers.iter().zip(&mapped) {
+            if m {
                 buffer.unmap();
             }
         }
-        let result = result.map_err(|e| Error::Gpu(format!("reading a result buffer: {e}")))?;
-        Ok(result)
+        result
     }
 }
 

@@ -326,7 +326,7 @@ pub struct LiftOff {
 
 /// One axis of a grid sweep: a coordinate and its evenly spaced values, each computed when it
 /// is asked for, so that a grid of 10^8 poses holds no list of them.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct GridAxis {
     /// Index into [`Model::coordinates`].
     pub coordinate: usize,
@@ -346,7 +346,8 @@ impl GridAxis {
     /// `count` values from `start` to `stop`, both included (degrees); `start` alone when
     /// `count` is 1.
     pub fn spanning(coordinate: usize, start: f64, stop: f64, count: usize) -> GridAxis {
-        let (span, divisor) = if count > 1 { (stop - start, (count - 1) as f64) } else { (0.0, 1.0) };
+        // One value: start itself (start + (−0.0) is start, −0.0 included).
+        let (span, divisor) = if count > 1 { (stop - start, (count - 1) as f64) } else { (-0.0, 1.0) };
         GridAxis { coordinate, start, span, divisor, count }
     }
 

@@ -113,5 +113,7 @@ pub fn run_all(
         })
         .unwrap();
     assert_eq!(n, expected_first);
+    // The GPU's answers are its own: none came back non-finite and was redone on the CPU.
+    assert_eq!(ev.gpu_fallbacks(), 0, "GPU results evaluated again on the CPU");
     Run { lengths, status, flags, poses, arms, on_gpu: ev.on_gpu(), chunks }
 }

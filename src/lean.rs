@@ -479,6 +479,22 @@ mod tests {
         assert_eq!(atan2_upper(0.0, 1.0), 0.0);
     }
 
+    /// Coordinates whose fourth powers overflow give NaN, for the caller to re-evaluate with the
+    /// reference, never a finite wrong answer.
+    #[test]
+    fn overflowing_products_give_nan() {
+        let (p, s) = (Vector3::new(1e78, 0.0, 0.0), Vector3::new(0.0, 1e78, 3.0));
+        let mut e = Endpoints::default();
+        e.resize(1);
+        e.set(0, &p, &s, 1.0);
+        let mut out = Lengths::default();
+        sphere_lengths(&e, &mut out);
+        assert!(out.length[0].is_nan(), "sphere: {}", out.length[0]);
+        cylinder_lengths(&e, &mut out);
+        assert!(out.length[0].is_nan(), "cylinder: {}", out.length[0]);
+        assert!(wrap_sphere(1.0, p, s).length.is_finite(), "the reference takes it");
+    }
+
     /// A deterministic spread of bounding points around a unit obstacle.
     fn cases() -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let mut v = Vec::new();

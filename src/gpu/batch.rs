@@ -8,7 +8,7 @@ use super::layout::{
     vec4, GpuFrame, GpuLine, GpuMotion, GpuParams, GpuPoint, KIND_CYLINDER, KIND_NONE, KIND_SPHERE, MAX_MOMENTS,
     NO_OBSTACLE,
 };
-use super::{shaders, GpuContext};
+use super::{shaders, GpuContext, InFlight};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::model::{Line, Model, ObstacleShape};
@@ -51,7 +51,6 @@ struct Slot {
     read_status: wgpu::Buffer,
     read_contacts: wgpu::Buffer,
     bind: wgpu::BindGroup,
-    in_flight: Option<(usize, wgpu::SubmissionIndex)>,
 }
 
 /// What one chunk brought back.
@@ -71,13 +70,12 @@ pub struct GpuChunk {
 /// The resident model and two buffer sets for the batch kernel.
 pub struct BatchRunner {
     pipeline: wgpu::ComputePipeline,
-    slots: [Slot; 2],
+    slots: InFlight<Slot>,
     n_lines: usize,
     n_bodies: usize,
     max_poses: usize,
     want_contacts: bool,
     moment_coordinates: Vec<usize>,
-    next_slot: usize,
 }
 
 impl BatchRunner {
@@ -209,11 +207,10 @@ impl BatchRunner {
                 read_status,
                 read_contacts,
                 bind,
-                in_flight: None,
             }
         };
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let slots = [make_slot(0), make_slot(1)];
+        let slots = InFlight::new(make_slot(0), make_slot(1));
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("setting up the batch buffers: {e}")));
         }
@@ -225,18 +222,12 @@ impl BatchRunner {
             max_poses,
             want_contacts,
             moment_coordinates: moment_coordinates.to_vec(),
-            next_slot: 0,
         })
     }
 
     /// The most poses one chunk takes.
     pub fn max_poses(&self) -> usize {
         self.max_poses
-    }
-
-    /// Whether a chunk is in flight.
-    pub fn busy(&self) -> bool {
-        self.slots.iter().any(|s| s.in_flight.is_some())
     }
 
     /// Uploads the body frames of a chunk of poses (`n_bodies` per pose, root frame) and the
@@ -248,10 +239,7 @@ impl BatchRunner {
         if n_poses > self.max_poses || n_poses == 0 {
             return Err(Error::Gpu(format!("a chunk of {n_poses} poses (at most {} fit)", self.max_poses)));
         }
-        let slot = &mut self.slots[self.next_slot];
-        if slot.in_flight.is_some() {
-            return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
-        }
+        let slot = self.slots.free()?;
         let gpu: Vec<GpuFrame> = frames.iter().map(GpuFrame::from).collect();
         let n_m = self.moment_coordinates.len();
         let params = GpuParams {
@@ -279,29 +267,18 @@ impl BatchRunner {
             ctx.queue.write_buffer(&slot.motions, 0, bytemuck::cast_slice(&m));
         }
         let evals = n_poses * self.n_lines;
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("batch") });
-        if evals > 0 {
-            {
-                let mut pass = encoder
-                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("batch"), timestamp_writes: None });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &slot.bind, &[]);
-                let (x, y) = ctx.dispatch_size(evals);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            let bytes = evals as u64 * 4;
-            encoder.copy_buffer_to_buffer(&slot.length, 0, &slot.read_length, 0, bytes);
-            encoder.copy_buffer_to_buffer(&slot.status, 0, &slot.read_status, 0, bytes);
-            if self.want_contacts {
-                encoder.copy_buffer_to_buffer(&slot.contacts, 0, &slot.read_contacts, 0, bytes * 8);
-            }
-            if n_m > 0 {
-                encoder.copy_buffer_to_buffer(&slot.moments, 0, &slot.read_moments, 0, bytes * n_m as u64);
-            }
+        let bytes = evals as u64 * 4;
+        let mut copies = vec![(&slot.length, &slot.read_length, bytes), (&slot.status, &slot.read_status, bytes)];
+        if self.want_contacts {
+            copies.push((&slot.contacts, &slot.read_contacts, bytes * 8));
         }
-        let index = ctx.queue.submit([encoder.finish()]);
-        slot.in_flight = Some((n_poses, index));
-        self.next_slot = 1 - self.next_slot;
+        if n_m > 0 {
+            copies.push((&slot.moments, &slot.read_moments, bytes * n_m as u64));
+        }
+        let groups = (evals > 0).then(|| ctx.dispatch_size(evals));
+        let index =
+            ctx.submit_dispatch("batch", &self.pipeline, &slot.bind, groups, if evals > 0 { &copies } else { &[] });
+        self.slots.started(n_poses, index);
         Ok(())
     }
 
@@ -317,40 +294,16 @@ impl BatchRunner {
     ) -> Result<f64> {
         self.start(ctx, frames, motions)?;
         self.finish(ctx)?;
-        let slot = &self.slots[1 - self.next_slot];
+        let slot = self.slots.last();
         let n_poses = frames.len() / self.n_bodies.max(1);
-        let (x, y) = ctx.dispatch_size(n_poses * self.n_lines);
-        let begin = std::time::Instant::now();
-        let mut last = None;
-        for _ in 0..repeats.max(1) {
-            let mut encoder =
-                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("dispatch only") });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("dispatch only"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &slot.bind, &[]);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            last = Some(ctx.queue.submit([encoder.finish()]));
-        }
-        ctx.device
-            .poll(wgpu::PollType::Wait { submission_index: last, timeout: None })
-            .map_err(|e| Error::Gpu(format!("waiting for dispatches: {e}")))?;
-        Ok(begin.elapsed().as_secs_f64() / repeats.max(1) as f64)
+        ctx.time_dispatches(&self.pipeline, &slot.bind, ctx.dispatch_size(n_poses * self.n_lines), repeats)
     }
 
     /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
     pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
-        // The oldest chunk is in the slot after the one the next start will use.
-        let order = [self.next_slot, 1 - self.next_slot];
-        let Some(k) = order.into_iter().find(|&k| self.slots[k].in_flight.is_some()) else {
+        let Some((slot, n_poses, index)) = self.slots.oldest() else {
             return Ok(None);
         };
-        let slot = &mut self.slots[k];
-        let (n_poses, index) = slot.in_flight.take().expect("checked");
         let evals = (n_poses * self.n_lines) as u64;
         let contact_bytes = if self.want_contacts { evals * 32 } else { 0 };
         let moment_bytes = evals * 4 * self.moment_coordinates.len() as u64;

@@ -11,7 +11,7 @@ use wgpu::util::DeviceExt;
 
 use super::batch::GpuChunk;
 use super::layout::{vec4, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
-use super::{shaders, GpuContext};
+use super::{shaders, GpuContext, InFlight};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::kinematics::body_frames;
@@ -149,18 +149,16 @@ struct Slot {
     read_length: wgpu::Buffer,
     read_status: wgpu::Buffer,
     bind: wgpu::BindGroup,
-    in_flight: Option<(usize, wgpu::SubmissionIndex)>,
 }
 
 /// The resident lean lines and two buffer sets for the lean kernel.
 pub struct LeanRunner {
     pipeline: wgpu::ComputePipeline,
     plan: LeanLines,
-    slots: [Slot; 2],
+    slots: InFlight<Slot>,
     /// The frame tables of the chunk being started, kept between chunks.
     table: Vec<GpuRigid>,
     max_poses: usize,
-    next_slot: usize,
 }
 
 impl LeanRunner {
@@ -227,14 +225,14 @@ impl LeanRunner {
                     wgpu::BindGroupEntry { binding: 4, resource: status.as_entire_binding() },
                 ],
             });
-            Slot { params, frames, length, status, read_length, read_status, bind, in_flight: None }
+            Slot { params, frames, length, status, read_length, read_status, bind }
         };
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let slots = [make_slot(0), make_slot(1)];
+        let slots = InFlight::new(make_slot(0), make_slot(1));
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("setting up the lean kernel's buffers: {e}")));
         }
-        Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses, next_slot: 0 })
+        Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses })
     }
 
     /// The most poses one chunk takes.
@@ -270,9 +268,7 @@ impl LeanRunner {
                 self.max_poses
             )));
         }
-        if self.slots[self.next_slot].in_flight.is_some() {
-            return Err(Error::Gpu("both buffer sets are in flight: finish one first".into()));
-        }
+        self.slots.free()?;
         let per_pose = self.plan.frames_per_pose();
         self.table.resize(n_poses * per_pose, GpuRigid::default());
         if per_pose > 0 {
@@ -282,25 +278,15 @@ impl LeanRunner {
             });
         }
         let ((x, y), params) = self.dispatch(ctx, n_poses);
-        let slot = &mut self.slots[self.next_slot];
+        let slot = self.slots.free()?;
         ctx.queue.write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
         ctx.queue.write_buffer(&slot.frames, 0, bytemuck::cast_slice(&self.table));
         let evals = (n_poses * self.plan.pieces.len()) as u64;
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lean") });
-        if evals > 0 {
-            {
-                let mut pass = encoder
-                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lean"), timestamp_writes: None });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &slot.bind, &[]);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            encoder.copy_buffer_to_buffer(&slot.length, 0, &slot.read_length, 0, evals * 4);
-            encoder.copy_buffer_to_buffer(&slot.status, 0, &slot.read_status, 0, evals * 4);
-        }
-        let index = ctx.queue.submit([encoder.finish()]);
-        slot.in_flight = Some((n_poses, index));
-        self.next_slot = 1 - self.next_slot;
+        let copies = [(&slot.length, &slot.read_length, evals * 4), (&slot.status, &slot.read_status, evals * 4)];
+        let groups = (evals > 0).then_some((x, y));
+        let index =
+            ctx.submit_dispatch("lean", &self.pipeline, &slot.bind, groups, if evals > 0 { &copies } else { &[] });
+        self.slots.started(n_poses, index);
         Ok(())
     }
 
@@ -317,39 +303,15 @@ impl LeanRunner {
     ) -> Result<f64> {
         self.start(ctx, model, poses, n_poses)?;
         self.finish(ctx)?;
-        let slot = &self.slots[1 - self.next_slot];
-        let ((x, y), _) = self.dispatch(ctx, n_poses);
-        let begin = std::time::Instant::now();
-        let mut last = None;
-        for _ in 0..repeats.max(1) {
-            let mut encoder = ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lean dispatch only") });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("lean dispatch only"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &slot.bind, &[]);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            last = Some(ctx.queue.submit([encoder.finish()]));
-        }
-        ctx.device
-            .poll(wgpu::PollType::Wait { submission_index: last, timeout: None })
-            .map_err(|e| Error::Gpu(format!("waiting for dispatches: {e}")))?;
-        Ok(begin.elapsed().as_secs_f64() / repeats.max(1) as f64)
+        let slot = self.slots.last();
+        ctx.time_dispatches(&self.pipeline, &slot.bind, self.dispatch(ctx, n_poses).0, repeats)
     }
 
     /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
     pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
-        let order = [self.next_slot, 1 - self.next_slot];
-        let Some(k) = order.into_iter().find(|&k| self.slots[k].in_flight.is_some()) else {
+        let Some((slot, n_poses, index)) = self.slots.oldest() else {
             return Ok(None);
         };
-        let slot = &mut self.slots[k];
-        let (n_poses, index) = slot.in_flight.take().expect("checked");
         let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
         let plan = &self.plan;
         let chunk =

@@ -193,6 +193,51 @@ impl GpuContext {
         (x as u32, y as u32)
     }
 
+    /// Submits one dispatch of `pipeline` over `groups` (x, y) workgroups with bind group 0 =
+    /// `bind` (none when `groups` is `None`), then the copies (source, destination, bytes).
+    pub fn submit_dispatch(
+        &self,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+        groups: Option<(u32, u32)>,
+        copies: &[(&wgpu::Buffer, &wgpu::Buffer, u64)],
+    ) -> wgpu::SubmissionIndex {
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+        if let Some((x, y)) = groups {
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        for (from, to, bytes) in copies {
+            encoder.copy_buffer_to_buffer(from, 0, to, 0, *bytes);
+        }
+        self.queue.submit([encoder.finish()])
+    }
+
+    /// Benchmarks a kernel alone: `repeats` dispatches as [`GpuContext::submit_dispatch`] makes
+    /// them, on data already uploaded, with no transfer in between; waits for them and returns
+    /// seconds per dispatch.
+    pub fn time_dispatches(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+        groups: (u32, u32),
+        repeats: usize,
+    ) -> Result<f64> {
+        let begin = std::time::Instant::now();
+        let mut last = None;
+        for _ in 0..repeats.max(1) {
+            last = Some(self.submit_dispatch("dispatch only", pipeline, bind, Some(groups), &[]));
+        }
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: last, timeout: None })
+            .map_err(|e| Error::Gpu(format!("waiting for dispatches: {e}")))?;
+        Ok(begin.elapsed().as_secs_f64() / repeats.max(1) as f64)
+    }
+
     /// Reads back a buffer created with `MAP_READ`, blocking until the GPU is done with it.
     pub fn read_buffer<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, len: usize) -> Result<Vec<T>> {
         let bytes = (len * std::mem::size_of::<T>()) as u64;
@@ -276,6 +321,47 @@ impl GpuContext {
             }
         }
         result
+    }
+}
+
+/// Two buffer sets used in turn, so that one chunk computes while the previous one is read back:
+/// each set with the chunk in flight on it (its poses and its submission), if any.
+pub struct InFlight<S> {
+    sets: [(S, Option<(usize, wgpu::SubmissionIndex)>); 2],
+    next: usize,
+}
+
+impl<S> InFlight<S> {
+    /// Two idle sets.
+    pub fn new(a: S, b: S) -> InFlight<S> {
+        InFlight { sets: [(a, None), (b, None)], next: 0 }
+    }
+
+    /// The set the next chunk goes into; an error while both are in flight.
+    pub fn free(&mut self) -> Result<&mut S> {
+        match &mut self.sets[self.next] {
+            (set, None) => Ok(set),
+            _ => Err(Error::Gpu("both buffer sets are in flight: finish one first".into())),
+        }
+    }
+
+    /// Marks the free set as computing a chunk of `n_poses` poses, submitted as `index`.
+    pub fn started(&mut self, n_poses: usize, index: wgpu::SubmissionIndex) {
+        self.sets[self.next].1 = Some((n_poses, index));
+        self.next = 1 - self.next;
+    }
+
+    /// Takes the oldest chunk in flight: its set, poses and submission; `None` when idle.
+    pub fn oldest(&mut self) -> Option<(&mut S, usize, wgpu::SubmissionIndex)> {
+        // The oldest chunk is in the set after the one the next chunk will use.
+        let k = [self.next, 1 - self.next].into_iter().find(|&k| self.sets[k].1.is_some())?;
+        let (set, flight) = &mut self.sets[k];
+        flight.take().map(|(n, index)| (set, n, index))
+    }
+
+    /// The set the last chunk went into.
+    pub fn last(&self) -> &S {
+        &self.sets[1 - self.next].0
     }
 }
 

@@ -12,10 +12,9 @@
 //! Newton's method and a backtracking line search; a step that fails falls back to the paper's
 //! own fixed-point step (the computed H as the next guess). The Jacobian is analytic: the chain
 //! H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6, D.4), each link differentiated in
-//! closed form below ([`end_moves`], [`start_moves`]), so that a step costs one pass rather than
-//! three; where a link degenerates (a point on a surface, a zero length) it is taken by forward
-//! differences instead. The
-//! third matching equation of the paper, the radial one, holds identically because the
+//! closed form below ([`end_gradients`], [`start_gradients`]), so that a step costs one pass
+//! rather than three; where a link degenerates (a point on a surface, a zero length) it is
+//! taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because the
 //! computed H is always on V's surface. Convergence: residual below
 //! [`TOLERANCE`]·(scale of the problem), at most [`MAX_ITERATIONS`] steps.
 //!
@@ -78,56 +77,54 @@ struct Pass {
     residual: Vector2<f64>,
 }
 
-/// How T of the single cylinder of signed radius `r` from `p` to `s` (contacts `c`) moves when
-/// S moves by `ds`, P fixed; `None` where a derivative does not exist (S on the surface, a zero
-/// total length). In the cross-section T sits at the angle γ_T = β_S − sgn(r)·acos(|r|/ρ_S) of
-/// (B.7), β_S the angle of S; its z is (D.5), T_z = S_z − (S_z − P_z)·|TS|/total with
-/// total = |PQ| + |r|·swept + |TS| and swept = sgn(r)(γ_T − γ_Q).
-fn end_moves(
+/// Gradients with respect to S of the angle γ_T of T and of T_z, for the single cylinder of
+/// signed radius `r` from `p` to `s` (contacts `c`), P fixed; `None` where they do not exist
+/// (S on the surface, a zero total length). In the cross-section T sits at
+/// γ_T = β_S − sgn(r)·acos(|r|/ρ_S) of (B.7), β_S the angle of S; its z is (D.5),
+/// T_z = S_z − (S_z − P_z)·|TS|/total with total = |PQ| + |r|·swept + |TS| and
+/// swept = sgn(r)(γ_T − γ_Q). T then moves by (−T_y, T_x)·dγ_T in the cross-section.
+fn end_gradients(
     r: f64,
     c: &CylinderContacts,
     p: &Vector3<f64>,
     s: &Vector3<f64>,
-    ds: &Vector3<f64>,
-) -> Option<Vector3<f64>> {
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let [pq, qt, ts] = c.lengths_xy;
     let total = pq + qt + ts;
-    let rho2 = s.xy().norm_squared();
     if ts <= 0.0 || total <= 0.0 {
         return None;
     }
-    let radial = s.x * ds.x + s.y * ds.y; // ρ dρ
-    let dgamma = ((s.x * ds.y - s.y * ds.x) - r * radial / ts) / rho2;
-    let dts = radial / ts;
-    let dtotal = r * dgamma + dts;
+    let (i_ts, i_rho2, i_total) = (1.0 / ts, 1.0 / s.xy().norm_squared(), 1.0 / total);
+    let gamma = Vector3::new((-s.y - r * s.x * i_ts) * i_rho2, (s.x - r * s.y * i_ts) * i_rho2, 0.0);
+    let ts_ = Vector3::new(s.x * i_ts, s.y * i_ts, 0.0); // d|TS|
+    let total_ = gamma * r + ts_;
     let dz = s.z - p.z;
-    let dtz = ds.z * (1.0 - ts / total) - dz * dts / total + dz * ts * dtotal / (total * total);
-    Some(Vector3::new(-c.t.y * dgamma, c.t.x * dgamma, dtz))
+    let tz = Vector3::z() * (1.0 - ts * i_total) - ts_ * (dz * i_total) + total_ * (dz * ts * i_total * i_total);
+    Some((gamma, tz))
 }
 
-/// How Q of the single cylinder of signed radius `r` from `p` to `s` (contacts `c`) moves when
-/// P moves by `dp`, S fixed: (dγ_Q, dQ_z); `None` where a derivative does not exist. Q sits at
-/// γ_Q = β_P + sgn(r)·acos(|r|/ρ_P) of (B.6); its z is (D.4), Q_z = P_z + (S_z − P_z)·|PQ|/total.
-fn start_moves(
+/// Gradients with respect to P of the angle γ_Q of Q and of Q_z, for the single cylinder of
+/// signed radius `r` from `p` to `s` (contacts `c`), S fixed; `None` where they do not exist.
+/// Q sits at γ_Q = β_P + sgn(r)·acos(|r|/ρ_P) of (B.6); its z is (D.4),
+/// Q_z = P_z + (S_z − P_z)·|PQ|/total.
+fn start_gradients(
     r: f64,
     c: &CylinderContacts,
     p: &Vector3<f64>,
     s: &Vector3<f64>,
-    dp: &Vector3<f64>,
-) -> Option<(f64, f64)> {
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let [pq, qt, ts] = c.lengths_xy;
     let total = pq + qt + ts;
-    let rho2 = p.xy().norm_squared();
     if pq <= 0.0 || total <= 0.0 {
         return None;
     }
-    let radial = p.x * dp.x + p.y * dp.y;
-    let dgamma = ((p.x * dp.y - p.y * dp.x) + r * radial / pq) / rho2;
-    let dpq = radial / pq;
-    let dtotal = dpq - r * dgamma;
+    let (i_pq, i_rho2, i_total) = (1.0 / pq, 1.0 / p.xy().norm_squared(), 1.0 / total);
+    let gamma = Vector3::new((-p.y + r * p.x * i_pq) * i_rho2, (p.x + r * p.y * i_pq) * i_rho2, 0.0);
+    let pq_ = Vector3::new(p.x * i_pq, p.y * i_pq, 0.0); // d|PQ|
+    let total_ = pq_ - gamma * r;
     let dz = s.z - p.z;
-    let dqz = dp.z * (1.0 - pq / total) + dz * dpq / total - dz * pq * dtotal / (total * total);
-    Some((dgamma, dqz))
+    let qz = Vector3::z() * (1.0 - pq * i_total) + pq_ * (dz * i_total) - total_ * (dz * pq * i_total * i_total);
+    Some((gamma, qz))
 }
 
 struct Problem<'a> {
@@ -176,12 +173,15 @@ impl Problem<'_> {
         let r = self.rv.abs();
         // dH/dθ_H and dH/dz_H on V's surface.
         let moves = [Vector3::new(-pass.guess.y, pass.guess.x, 0.0), Vector3::z()];
+        let (t_angle, t_z) = end_gradients(self.ru, &pass.u, &self.p_u, &pass.h)?;
+        let (q_angle, q_z) = start_gradients(self.rv, &pass.v, &pass.g, &self.s_v)?;
         let mut jac = Matrix2::zeros();
         for (k, dguess) in moves.iter().enumerate() {
             let dh = self.coupling.m.tr_mul(dguess);
-            let dt = end_moves(self.ru, &pass.u, &self.p_u, &pass.h, &dh)?;
+            let dgamma_t = t_angle.dot(&dh);
+            let dt = Vector3::new(-pass.u.t.y * dgamma_t, pass.u.t.x * dgamma_t, t_z.dot(&dh));
             let dg = self.coupling.m * dt;
-            let (dgamma, dqz) = start_moves(self.rv, &pass.v, &pass.g, &self.s_v, &dg)?;
+            let (dgamma, dqz) = (q_angle.dot(&dg), q_z.dot(&dg));
             // d(2|R| tan(Δ/2)) = |R| (1 + tan²(Δ/2)) dΔ.
             let t = pass.residual.x / (2.0 * r);
             jac[(0, k)] = r * (1.0 + t * t) * (dgamma - if k == 0 { 1.0 } else { 0.0 });

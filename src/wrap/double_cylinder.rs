@@ -7,15 +7,15 @@
 //! The solve. Appendix E guesses H, applies the single cylinder algorithm to U from P to h
 //! (E.1) to get Q and G, then to V from g (E.2) to S to get H and T, and asks that the computed
 //! H match the guess. H lies on V's surface, so we unknown it by its two surface coordinates
-//! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the arc
-//! length to second order, and Δz_H) with
-//! Newton's method and a backtracking line search; a step that fails falls back to the paper's
-//! own fixed-point step (the computed H as the next guess). The Jacobian is analytic: the chain
-//! H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6, D.4), each link differentiated in
-//! closed form below ([`end_gradients`], [`start_gradients`]), so that a step costs one pass
-//! rather than three; where a link degenerates (a point on a surface, a zero length) it is
-//! taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because the
-//! computed H is always on V's surface. Convergence: residual below
+//! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the
+//! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
+//! step that fails falls back to the paper's own fixed-point step (the computed H as the next
+//! guess). The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
+//! V (B.6, D.4), each link differentiated in closed form below ([`end_gradients`],
+//! [`start_gradients`]), so that a step costs one pass rather than three; where a link
+//! degenerates (a point on a surface, a zero length) it is taken by forward differences
+//! instead. The third matching equation of the paper, the radial one, holds identically because
+//! the computed H is always on V's surface. Convergence: residual below
 //! [`TOLERANCE`]·(scale of the problem), at most [`MAX_ITERATIONS`] steps.
 //!
 //! Then the wrapping conditions (E.3), (E.4): U inactive → the single cylinder V from P to S;

@@ -73,7 +73,7 @@ impl Endpoints {
     }
 }
 
-/// Codes of [`Lengths::code`]: [`status_code`] in the low bits, [`PIERCES`] above.
+/// Codes of [`Lengths::code`]: [`crate::eval::status_code`] in the low bits, [`PIERCES`] above.
 pub const PIERCES: u8 = 4;
 
 /// The lean path's answers, one per entry of [`Endpoints`].
@@ -81,7 +81,7 @@ pub const PIERCES: u8 = 4;
 pub struct Lengths {
     /// Path length over the obstacle.
     pub length: Vec<f64>,
-    /// [`status_code`] | [`PIERCES`] when the reported straight line cuts the solid.
+    /// [`crate::eval::status_code`] | [`PIERCES`] when the reported straight line cuts the solid.
     pub code: Vec<u8>,
 }
 

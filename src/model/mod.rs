@@ -1,6 +1,6 @@
 //! Musculoskeletal models: bodies in a tree joined by joints, obstacles fixed on bodies, and
 //! muscles spread over lines that run from an origin to an insertion through via points and over
-//! obstacle sets. The file format is in `docs/model-format.md`; [`file`] reads it.
+//! obstacle sets. The file format is in `docs/model-format.md`; [`file`](mod@file) reads it.
 //!
 //! All angles inside a [`Model`] are radians; lengths are in the model's [`Units`].
 

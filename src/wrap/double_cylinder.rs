@@ -11,8 +11,8 @@
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
 //! guess). The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
-//! V (B.6, D.4), each link differentiated in closed form below ([`end_gradients`],
-//! [`start_gradients`]), so that a step costs one pass rather than three; where a link
+//! V (B.6, D.4), each link differentiated in closed form below (`end_gradients`,
+//! `start_gradients`), so that a step costs one pass rather than three; where a link
 //! degenerates (a point on a surface, a zero length) it is taken by forward differences
 //! instead. The third matching equation of the paper, the radial one, holds identically because
 //! the computed H is always on V's surface. Convergence: residual below

@@ -475,33 +475,51 @@ impl<'m> Evaluator<'m> {
         if out.n_poses != n_poses {
             return Err(Error::Gpu(format!("chunk of {} poses came back for {n_poses}", out.n_poses)));
         }
-        let m = g.on_gpu.len();
-        for k in 0..n_poses {
-            for (j, &l) in g.on_gpu.iter().enumerate() {
-                let (length, word) = (out.lengths[k * m + j], out.status[k * m + j]);
-                let i = k * n_lines + l;
-                // No NaN leaves unflagged: a non-finite GPU length is re-evaluated on the CPU.
-                let arms = &out.moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
-                if length.is_finite() && arms.iter().all(|a| a.is_finite()) {
-                    batch.lengths[i] = length;
-                    batch.status[i] = (word & 0xff) as u8;
-                    batch.flags[i] = (word >> 8) as u8;
-                    for (dst, a) in batch.moment_arms[i * n_m..(i + 1) * n_m].iter_mut().zip(arms) {
-                        *dst = *a as f64;
-                    }
-                } else {
-                    g.fallbacks += 1;
-                    let q = &poses[k * self.model.coordinates.len()..(k + 1) * self.model.coordinates.len()];
-                    let frames = body_frames(self.model, q);
-                    let r = evaluate_line(self.model, &self.lines[l], q, &frames);
-                    batch.lengths[i] = r.length;
-                    batch.status[i] = status_code(r.status);
-                    batch.flags[i] = r.flags;
-                    let arms = moment_arms(self.model, &self.lines[l], q, &frames, &self.moments);
-                    batch.moment_arms[i * n_m..(i + 1) * n_m].copy_from_slice(&arms);
-                }
-            }
+        // The GPU lines' answers into the batch, poses in parallel (on a fast GPU this merge,
+        // not the kernel, bounds the whole run).
+        let (m, n_c) = (g.on_gpu.len(), self.model.coordinates.len());
+        if m == 0 {
+            return Ok(batch);
         }
+        let (model, lines, moments, on_gpu) = (self.model, &self.lines, &self.moments, &g.on_gpu);
+        let mut empty = vec![0.0; n_poses];
+        let arms_out: &mut [f64] = if n_m > 0 { &mut batch.moment_arms } else { &mut empty };
+        let fallbacks: usize = batch
+            .lengths
+            .par_chunks_mut(n_lines)
+            .zip(batch.status.par_chunks_mut(n_lines))
+            .zip(batch.flags.par_chunks_mut(n_lines))
+            .zip(arms_out.par_chunks_mut((n_lines * n_m).max(1)))
+            .enumerate()
+            .map(|(k, (((lengths, status), flags), arms_out))| {
+                let mut redone = 0;
+                for (j, &l) in on_gpu.iter().enumerate() {
+                    let (length, word) = (out.lengths[k * m + j], out.status[k * m + j]);
+                    // No NaN leaves unflagged: a non-finite GPU answer is re-evaluated on the CPU.
+                    let arms = &out.moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
+                    let dst = if n_m > 0 { &mut arms_out[l * n_m..(l + 1) * n_m] } else { &mut [][..] };
+                    if length.is_finite() && arms.iter().all(|a| a.is_finite()) {
+                        lengths[l] = length;
+                        status[l] = (word & 0xff) as u8;
+                        flags[l] = (word >> 8) as u8;
+                        for (d, a) in dst.iter_mut().zip(arms) {
+                            *d = *a as f64;
+                        }
+                    } else {
+                        redone += 1;
+                        let q = &poses[k * n_c..(k + 1) * n_c];
+                        let frames = body_frames(model, q);
+                        let r = evaluate_line(model, &lines[l], q, &frames);
+                        lengths[l] = r.length;
+                        status[l] = status_code(r.status);
+                        flags[l] = r.flags;
+                        dst.copy_from_slice(&moment_arms(model, &lines[l], q, &frames, moments));
+                    }
+                }
+                redone
+            })
+            .sum();
+        g.fallbacks += fallbacks;
         Ok(batch)
     }
 }

@@ -128,15 +128,15 @@ impl LeanLines {
         if n_lines == 0 {
             return chunk;
         }
-        for (k, (length, status)) in chunk.lengths.chunks_mut(n_lines).zip(chunk.status.chunks_mut(n_lines)).enumerate()
-        {
+        let poses = chunk.lengths.par_chunks_mut(n_lines).zip(chunk.status.par_chunks_mut(n_lines)).enumerate();
+        poses.for_each(|(k, (length, status))| {
             let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
             for (j, range) in self.lines.iter().enumerate() {
                 length[j] = l[range.clone()].iter().map(|&x| x as f64).sum();
                 status[j] =
                     w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
             }
-        }
+        });
         chunk
     }
 }

@@ -498,13 +498,8 @@ mod tests {
     /// A deterministic spread of bounding points around a unit obstacle.
     fn cases() -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let mut v = Vec::new();
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::numeric::SplitMix(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.uniform();
         for _ in 0..20_000 {
             let p = Vector3::new(3.0 * next(), 3.0 * next(), 3.0 * next());
             let s = Vector3::new(3.0 * next(), 3.0 * next(), 3.0 * next());

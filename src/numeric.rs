@@ -15,6 +15,26 @@ pub fn golden_section_min(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, iter
     0.5 * (lo + hi)
 }
 
+/// A SplitMix64 generator: seeded, so that what it draws repeats from run to run (the sweep's
+/// check samples with it; the unit tests draw their cases from it).
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A number uniform in [−1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

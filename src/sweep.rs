@@ -18,6 +18,7 @@ use crate::io::npy::{write_atomic, NpyWriter};
 use crate::kinematics::{body_frames, place_obstacles};
 use crate::model::{Line, LineElement, Model};
 use crate::moment_arm::{coordinate_motions, moment_arms_placed};
+use crate::numeric::SplitMix;
 use crate::poses::{CsvRows, Grid, NpyRows, PoseSource};
 use crate::wrap::Status;
 
@@ -105,19 +106,6 @@ pub fn model_scale(model: &Model) -> f64 {
         }
     }
     scale.max(1e-300)
-}
-
-/// A SplitMix64 generator: the check's reservoir sampling, seeded so that runs repeat.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
 }
 
 /// One sampled evaluation kept for the check.
@@ -258,6 +246,7 @@ pub fn run(
     let straight_lines: Vec<Line> = lines.iter().map(straight_line).collect();
 
     let total = source.len_hint();
+    // The check's reservoir sampling, seeded so that runs repeat.
     let mut rng = SplitMix(0x5EED_F0A1);
     let mut samples: Vec<Sample> = Vec::new();
     let mut seen: u64 = 0;
@@ -304,7 +293,7 @@ pub fn run(
                 if samples.len() < opts.check {
                     samples.push(sample());
                 } else if opts.check > 0 {
-                    let j = (rng.next() % seen) as usize;
+                    let j = (rng.next_u64() % seen) as usize;
                     if j < opts.check {
                         samples[j] = sample();
                     }

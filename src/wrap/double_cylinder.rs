@@ -361,13 +361,8 @@ mod tests {
     /// differences are good to about 1e-9 here).
     #[test]
     fn analytic_jacobian_matches_central_differences() {
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::numeric::SplitMix(0x2545_f491_4f6c_dd1d);
+        let mut next = || rng.uniform();
         let (mut checked, mut worst) = (0, 0.0f64);
         for _ in 0..400 {
             let tilt =

@@ -11,10 +11,9 @@
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
 //! guess). The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
-//! V (B.6, D.4), each link differentiated in closed form below (`end_gradients`,
-//! `start_gradients`), so that a step costs one pass rather than three; where a link
-//! degenerates (a point on a surface, a zero length) it is taken by forward differences
-//! instead. The third matching equation of the paper, the radial one, holds identically because
+//! V (B.6, D.4), each link differentiated in closed form below (`tangent_gradients`), so that a
+//! step costs one pass rather than three; where a link degenerates (a point on a surface, a
+//! zero length) it is taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because
 //! the computed H is always on V's surface. Convergence: residual below
 //! [`TOLERANCE`]·(scale of the problem), at most [`MAX_ITERATIONS`] steps.
 //!
@@ -77,54 +76,34 @@ struct Pass {
     residual: Vector2<f64>,
 }
 
-/// Gradients with respect to S of the angle γ_T of T and of T_z, for the single cylinder of
-/// signed radius `r` from `p` to `s` (contacts `c`), P fixed; `None` where they do not exist
-/// (S on the surface, a zero total length). In the cross-section T sits at
-/// γ_T = β_S − sgn(r)·acos(|r|/ρ_S) of (B.7), β_S the angle of S; its z is (D.5),
-/// T_z = S_z − (S_z − P_z)·|TS|/total with total = |PQ| + |r|·swept + |TS| and
-/// swept = sgn(r)(γ_T − γ_Q). T then moves by (−T_y, T_x)·dγ_T in the cross-section.
-fn end_gradients(
+/// Gradients of a tangent point's angle γ and of its z with respect to the end point it is
+/// drawn from, `moving`, for the single cylinder of signed radius `r` whose other end point,
+/// `fixed`, stays put; `own` is the tangent length from `moving` (|PQ| or |TS|) and `total` the
+/// path's length in the cross-section. `None` where they do not exist (`moving` on the
+/// surface, a zero total). `side` is +1 for Q, drawn from P at γ_Q = β_P + sgn(r)·acos(|r|/ρ_P)
+/// (B.6), and −1 for T, drawn from S at γ_T = β_S − sgn(r)·acos(|r|/ρ_S) (B.7), β the angle of
+/// the end point; either way the point's z is (D.4, D.5) z = moving_z + (fixed_z − moving_z)·own
+/// / total, total = |PQ| + |r|·swept + |TS| and swept = sgn(r)(γ_T − γ_Q). The point moves by
+/// (−y, x)·dγ in the cross-section.
+fn tangent_gradients(
     r: f64,
-    c: &CylinderContacts,
-    p: &Vector3<f64>,
-    s: &Vector3<f64>,
+    side: f64,
+    moving: &Vector3<f64>,
+    fixed: &Vector3<f64>,
+    own: f64,
+    total: f64,
 ) -> Option<(Vector3<f64>, Vector3<f64>)> {
-    let [pq, qt, ts] = c.lengths_xy;
-    let total = pq + qt + ts;
-    if ts <= 0.0 || total <= 0.0 {
+    if own <= 0.0 || total <= 0.0 {
         return None;
     }
-    let (i_ts, i_rho2, i_total) = (1.0 / ts, 1.0 / s.xy().norm_squared(), 1.0 / total);
-    let gamma = Vector3::new((-s.y - r * s.x * i_ts) * i_rho2, (s.x - r * s.y * i_ts) * i_rho2, 0.0);
-    let ts_ = Vector3::new(s.x * i_ts, s.y * i_ts, 0.0); // d|TS|
-    let total_ = gamma * r + ts_;
-    let dz = s.z - p.z;
-    let tz = Vector3::z() * (1.0 - ts * i_total) - ts_ * (dz * i_total) + total_ * (dz * ts * i_total * i_total);
-    Some((gamma, tz))
-}
-
-/// Gradients with respect to P of the angle γ_Q of Q and of Q_z, for the single cylinder of
-/// signed radius `r` from `p` to `s` (contacts `c`), S fixed; `None` where they do not exist.
-/// Q sits at γ_Q = β_P + sgn(r)·acos(|r|/ρ_P) of (B.6); its z is (D.4),
-/// Q_z = P_z + (S_z − P_z)·|PQ|/total.
-fn start_gradients(
-    r: f64,
-    c: &CylinderContacts,
-    p: &Vector3<f64>,
-    s: &Vector3<f64>,
-) -> Option<(Vector3<f64>, Vector3<f64>)> {
-    let [pq, qt, ts] = c.lengths_xy;
-    let total = pq + qt + ts;
-    if pq <= 0.0 || total <= 0.0 {
-        return None;
-    }
-    let (i_pq, i_rho2, i_total) = (1.0 / pq, 1.0 / p.xy().norm_squared(), 1.0 / total);
-    let gamma = Vector3::new((-p.y + r * p.x * i_pq) * i_rho2, (p.x + r * p.y * i_pq) * i_rho2, 0.0);
-    let pq_ = Vector3::new(p.x * i_pq, p.y * i_pq, 0.0); // d|PQ|
-    let total_ = pq_ - gamma * r;
-    let dz = s.z - p.z;
-    let qz = Vector3::z() * (1.0 - pq * i_total) + pq_ * (dz * i_total) - total_ * (dz * pq * i_total * i_total);
-    Some((gamma, qz))
+    let (i_own, i_rho2, i_total) = (1.0 / own, 1.0 / moving.xy().norm_squared(), 1.0 / total);
+    let m = moving;
+    let gamma = Vector3::new((-m.y + side * r * m.x * i_own) * i_rho2, (m.x + side * r * m.y * i_own) * i_rho2, 0.0);
+    let own_ = Vector3::new(m.x * i_own, m.y * i_own, 0.0);
+    let total_ = own_ - gamma * (side * r);
+    let dz = fixed.z - m.z;
+    let z = Vector3::z() * (1.0 - own * i_total) + own_ * (dz * i_total) - total_ * (dz * own * i_total * i_total);
+    Some((gamma, z))
 }
 
 struct Problem<'a> {
@@ -173,8 +152,11 @@ impl Problem<'_> {
         let r = self.rv.abs();
         // dH/dθ_H and dH/dz_H on V's surface.
         let moves = [Vector3::new(-pass.guess.y, pass.guess.x, 0.0), Vector3::z()];
-        let (t_angle, t_z) = end_gradients(self.ru, &pass.u, &self.p_u, &pass.h)?;
-        let (q_angle, q_z) = start_gradients(self.rv, &pass.v, &pass.g, &self.s_v)?;
+        let total = |c: &CylinderContacts| c.lengths_xy.iter().sum::<f64>();
+        // T on U drawn from h towards P; Q on V drawn from g towards S.
+        let (t_angle, t_z) =
+            tangent_gradients(self.ru, -1.0, &pass.h, &self.p_u, pass.u.lengths_xy[2], total(&pass.u))?;
+        let (q_angle, q_z) = tangent_gradients(self.rv, 1.0, &pass.g, &self.s_v, pass.v.lengths_xy[0], total(&pass.v))?;
         let mut jac = Matrix2::zeros();
         for (k, dguess) in moves.iter().enumerate() {
             let dh = self.coupling.m.tr_mul(dguess);

@@ -81,7 +81,7 @@ fn world_point(pose: u32, pt: Point) -> vec3<f32> {
 
 @compute @workgroup_size(64)
 fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = gid.x + gid.y * nwg.x * 64u;
+    let i = invocation_index(gid, nwg);
     if (i >= params.n_poses * params.n_lines) {
         return;
     }

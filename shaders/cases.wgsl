@@ -23,13 +23,9 @@ struct CaseOut {
 @group(0) @binding(0) var<storage, read> cases: array<Case>;
 @group(0) @binding(1) var<storage, read_write> results: array<CaseOut>;
 
-fn case_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
-    return gid.x + gid.y * nwg.x * 64u;
-}
-
 @compute @workgroup_size(64)
 fn wrap_cases(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = case_index(gid, nwg);
+    let i = invocation_index(gid, nwg);
     if (i >= arrayLength(&cases)) {
         return;
     }
@@ -43,7 +39,7 @@ fn wrap_cases(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
 // length = wrap angle (−1 when inactive).
 @compute @workgroup_size(64)
 fn tangency_cases(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = case_index(gid, nwg);
+    let i = invocation_index(gid, nwg);
     if (i >= arrayLength(&cases)) {
         return;
     }

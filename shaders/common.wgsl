@@ -29,6 +29,12 @@ struct Frame {
     origin: vec4<f32>,
 }
 
+// The index of an invocation of a workgroup-size-64 kernel dispatched over (x, y) workgroups,
+// the grid that src/gpu/mod.rs (GpuContext::dispatch_size) makes past the per-dimension limit.
+fn invocation_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * nwg.x * 64u;
+}
+
 fn frame_to_parent(f: Frame, p: vec3<f32>) -> vec3<f32> {
     return f.origin.xyz + f.x.xyz * p.x + f.y.xyz * p.y + f.z.xyz * p.z;
 }

@@ -118,7 +118,7 @@ fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
 
 @compute @workgroup_size(64)
 fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = gid.x + gid.y * nwg.x * 64u;
+    let i = invocation_index(gid, nwg);
     if (i >= params.n_poses * params.n_pieces) {
         return;
     }

@@ -217,6 +217,22 @@ enum Runner {
     Full(Box<BatchRunner>),
 }
 
+impl Runner {
+    fn max_poses(&self) -> usize {
+        match self {
+            Runner::Lean(r) => r.max_poses(),
+            Runner::Full(r) => r.max_poses(),
+        }
+    }
+
+    fn finish(&mut self, ctx: &GpuContext) -> Result<Option<batch::GpuChunk>> {
+        match self {
+            Runner::Lean(r) => r.finish(ctx),
+            Runner::Full(r) => r.finish(ctx),
+        }
+    }
+}
+
 struct GpuPart {
     ctx: GpuContext,
     runner: Runner,
@@ -367,10 +383,7 @@ impl<'m> Evaluator<'m> {
     /// adapter at most [`SOFTWARE_CHUNK_EVALUATIONS`] evaluations.
     pub fn chunk_poses(&self, wanted: usize) -> usize {
         let most = |g: &GpuPart| {
-            let limit = match &g.runner {
-                Runner::Lean(r) => r.max_poses(),
-                Runner::Full(r) => r.max_poses(),
-            };
+            let limit = g.runner.max_poses();
             match g.ctx.adapter.device_type.as_str() {
                 "Cpu" => limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1)),
                 _ => limit,
@@ -467,11 +480,7 @@ impl<'m> Evaluator<'m> {
         let mut batch = Batch::zeros(n_poses, n_lines, n_m);
         fill_cpu(self.model, &self.lines, &self.lean, &self.on_cpu, poses, &self.moments, &mut batch);
         let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
-        let out = match &mut g.runner {
-            Runner::Lean(r) => r.finish(&g.ctx)?,
-            Runner::Full(r) => r.finish(&g.ctx)?,
-        }
-        .ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
         if out.n_poses != n_poses {
             return Err(Error::Gpu(format!("chunk of {} poses came back for {n_poses}", out.n_poses)));
         }

@@ -1269,41 +1269,42 @@ mod tests {
     #[test]
     fn principal_plane_2d() {
         let mut worst = 0.0f64;
-        // (1,2,3): plane z=0 (perpendicular to the longest axis), in-plane semi-axes (1,2)
-        let cases2: [([f64; 2], [f64; 2]); 4] = [
-            ([2.5, 0.3], [-3.0, -0.4]),
-            ([1.2, 2.5], [-0.5, -3.1]),
-            ([3.0, 0.0], [-3.0, 0.0]),
-            ([1.1, -0.2], [-1.5, 1.0]),
+        // Each principal plane: the ellipsoid, the plane (an embedding of its 2-D points), the
+        // in-plane semi-axes, and cases in that plane.
+        type Embed = fn([f64; 2]) -> [f64; 3];
+        let planes: [([f64; 3], &str, Embed, (f64, f64), Vec<([f64; 2], [f64; 2])>); 2] = [
+            // (1,2,3): plane z=0 (perpendicular to the longest axis), in-plane semi-axes (1,2)
+            (
+                [1.0, 2.0, 3.0],
+                "z=0",
+                |q| [q[0], q[1], 0.0],
+                (1.0, 2.0),
+                vec![
+                    ([2.5, 0.3], [-3.0, -0.4]),
+                    ([1.2, 2.5], [-0.5, -3.1]),
+                    ([3.0, 0.0], [-3.0, 0.0]),
+                    ([1.1, -0.2], [-1.5, 1.0]),
+                ],
+            ),
+            // (1.53, 4.04, 1.30): plane y=0 (perpendicular to the longest axis), semi-axes (1.53, 1.30)
+            (
+                [1.53, 4.04, 1.30],
+                "y=0",
+                |q| [q[0], 0.0, q[1]],
+                (1.53, 1.30),
+                vec![([3.0, 0.4], [-2.2, -0.9]), ([0.2, 2.0], [0.3, -1.9]), ([1.6, 0.1], [-1.8, 0.2])],
+            ),
         ];
-        for (p2, s2) in cases2.iter() {
-            let got = brute_ellipsoid_length([1.0, 2.0, 3.0], [p2[0], p2[1], 0.0], [s2[0], s2[1], 0.0]).unwrap();
-            let want = ellipse2d(1.0, 2.0, *p2, *s2);
-            println!(
-                "(1,2,3) z=0 plane {:?}->{:?}: len={:.13} ref={:.13} rel {:.2e}",
-                p2,
-                s2,
-                got,
-                want,
-                rel(got, want)
-            );
-            worst = worst.max(rel(got, want));
-        }
-        // (1.53, 4.04, 1.30): plane y=0 (perpendicular to the longest axis), semi-axes (1.53, 1.30)
-        let cases2: [([f64; 2], [f64; 2]); 3] =
-            [([3.0, 0.4], [-2.2, -0.9]), ([0.2, 2.0], [0.3, -1.9]), ([1.6, 0.1], [-1.8, 0.2])];
-        for (p2, s2) in cases2.iter() {
-            let got = brute_ellipsoid_length([1.53, 4.04, 1.30], [p2[0], 0.0, p2[1]], [s2[0], 0.0, s2[1]]).unwrap();
-            let want = ellipse2d(1.53, 1.30, *p2, *s2);
-            println!(
-                "(1.53,4.04,1.30) y=0 plane {:?}->{:?}: len={:.13} ref={:.13} rel {:.2e}",
-                p2,
-                s2,
-                got,
-                want,
-                rel(got, want)
-            );
-            worst = worst.max(rel(got, want));
+        for (radii, plane, embed, (a, b), cases2) in planes.iter() {
+            for (p2, s2) in cases2 {
+                let got = brute_ellipsoid_length(*radii, embed(*p2), embed(*s2)).unwrap();
+                let want = ellipse2d(*a, *b, *p2, *s2);
+                println!(
+                    "{radii:?} {plane} plane {p2:?}->{s2:?}: len={got:.13} ref={want:.13} rel {:.2e}",
+                    rel(got, want)
+                );
+                worst = worst.max(rel(got, want));
+            }
         }
         // P just above the surface (heights 1e-11 .. 1e-3) in the y = 0 plane
         for &h in &[1e-11, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3] {

@@ -21,16 +21,17 @@ pub struct CylinderContacts {
     pub q: Vector3<f64>,
     /// Second obstacle via point.
     pub t: Vector3<f64>,
-    /// Angle swept from Q to T in the prescribed direction, in [0, 2π).
+    /// Angle swept from Q to T in the prescribed direction, in [0, 2π) (the double cylinder's
+    /// solve carries it on past 0 or 2π, to keep its equations continuous).
     pub swept: f64,
     /// ‖PQ‖_xy, ‖QT‖_xy and ‖TS‖_xy.
     pub lengths_xy: [f64; 3],
 }
 
 impl CylinderContacts {
-    /// (A.2): active when the swept angle is at most 180°.
+    /// (A.2): active when the swept angle lies in [0°, 180°].
     pub fn active(&self) -> bool {
-        self.swept <= std::f64::consts::PI
+        (0.0..=std::f64::consts::PI).contains(&self.swept)
     }
 }
 
@@ -41,11 +42,12 @@ pub fn cylinder_contacts(r: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> Option<C
     // (D.1), (D.2)
     let q2 = tangent_from_start(p.xy(), r)?;
     let t2 = tangent_to_end(s.xy(), r)?;
-    Some(contacts_from_tangents(r, p, s, q2, t2))
+    Some(contacts_from_tangents(r, p, s, q2, t2, swept_angle(q2, t2, r)))
 }
 
 /// [`cylinder_contacts`] from the tangent points Q and T of the cross-section, (D.1) from `p`
-/// and (D.2) to `s`, already known (a solver that moves one end point only keeps the other's).
+/// and (D.2) to `s`, and the angle `swept` from Q to T, already known (a solver that moves one
+/// end point only keeps the other's, and chooses which turn of the angle it follows).
 #[inline]
 pub fn contacts_from_tangents(
     r: f64,
@@ -53,9 +55,9 @@ pub fn contacts_from_tangents(
     s: &Vector3<f64>,
     q2: Vector2<f64>,
     t2: Vector2<f64>,
+    swept: f64,
 ) -> CylinderContacts {
     let (p2, s2) = (p.xy(), s.xy());
-    let swept = swept_angle(q2, t2, r);
     let pq = (p2.norm_squared() - r * r).max(0.0).sqrt();
     let ts = (s2.norm_squared() - r * r).max(0.0).sqrt();
     // (D.3) in its stable form.

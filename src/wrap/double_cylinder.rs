@@ -10,7 +10,11 @@
 //! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
-//! guess). The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
+//! guess). A step turns H by a rational rotation (`step_on_v`), and each pass carries the
+//! swept angles on from the pass it steps from, so that the equations stay continuous across
+//! the fold 0 ≡ 2π of a swept angle: where the coupled path does not exist, the solve meets a
+//! root with a swept angle outside [0, 2π) in a few steps instead of stalling at the fold, and
+//! such a root counts as no solution. The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
 //! V (B.6, D.4), each link differentiated in closed form below (`tangent_gradients`), so that a
 //! step costs one pass rather than three; where a link degenerates (a point on a surface, a
 //! zero length) it is taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because
@@ -25,19 +29,21 @@
 //!
 //! P or S inside either cylinder gives `Inside` with the straight length.
 
+use std::f64::consts::TAU;
+
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::cylinder::{
     contacts_from_tangents, cylinder_contacts, segment_cuts_cylinder, wrap_cylinder, CylinderContacts,
 };
 use super::tangency::is_inside;
-use super::tangency::{tangent_from_start, tangent_to_end};
+use super::tangency::{swept_angle, tangent_from_start, tangent_to_end, turn_angle};
 use super::{Cylinder, Solve, Status, WrapResult};
 
 /// Relative residual at which the coupled solve has converged.
 pub const TOLERANCE: f64 = 1e-13;
 /// Iteration cap of the coupled solve.
-pub const MAX_ITERATIONS: u32 = 50;
+pub const MAX_ITERATIONS: u32 = 100;
 
 /// The rigid map between the two cylinder frames: (E.1) h = V + Mᵀ H and (E.2) g = U + M G.
 struct Coupling {
@@ -125,24 +131,45 @@ impl<'a> Problem<'a> {
     }
 }
 
-impl Problem<'_> {
-    fn point_on_v(&self, x: &Vector2<f64>) -> Vector3<f64> {
-        let r = self.rv.abs();
-        Vector3::new(r * x.x.cos(), r * x.x.sin(), x.y)
-    }
+/// The point of V's surface a step (dθ, dz) from `h`: turned about the axis by φ with
+/// tan(φ/2) = dθ/2, which is dθ to third order (so the Newton step in (θ_H, z_H) keeps its
+/// quadratic convergence) and is a rotation without trigonometry: cos φ = (1 − t²)/(1 + t²),
+/// sin φ = 2t/(1 + t²), t = dθ/2.
+fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
+    let t = 0.5 * step.x;
+    let d = 1.0 / (1.0 + t * t);
+    let (c, s) = ((1.0 - t * t) * d, 2.0 * t * d);
+    Vector3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z + step.y)
+}
 
-    fn pass(&self, x: &Vector2<f64>) -> Option<Pass> {
-        let guess = self.point_on_v(x);
+impl Problem<'_> {
+    /// One pass from the guess `guess` on V. Each swept angle is read in [0, 2π), or, given the
+    /// pass of the iterate this guess steps from (`near`), as that pass's angle plus the turn
+    /// since: so the equations stay continuous where a swept angle crosses 0 ≡ 2π, and a root
+    /// across that fold shows as an angle outside [0, 2π) instead of as a jump that stalls the
+    /// solve.
+    fn pass(&self, guess: Vector3<f64>, near: Option<&Pass>) -> Option<Pass> {
         let h = self.coupling.h_in_u(&guess);
         // (D.2) to h on U, with (D.1) from P kept; (D.1) from g on V, with (D.2) to S kept.
-        let u = contacts_from_tangents(self.ru, &self.p_u, &h, self.q_u, tangent_to_end(h.xy(), self.ru)?);
+        // From `near`, a swept angle is that pass's plus the turn of the point that moved.
+        let t_u = tangent_to_end(h.xy(), self.ru)?;
+        let swept_u = match near {
+            Some(n) => n.u.swept + self.ru.signum() * turn_angle(n.u.t.xy(), t_u),
+            None => swept_angle(self.q_u, t_u, self.ru),
+        };
+        let u = contacts_from_tangents(self.ru, &self.p_u, &h, self.q_u, t_u, swept_u);
         let g = self.coupling.g_in_v(&u.t);
-        let v = contacts_from_tangents(self.rv, &g, &self.s_v, tangent_from_start(g.xy(), self.rv)?, self.t_v);
+        let q_v = tangent_from_start(g.xy(), self.rv)?;
+        let swept_v = match near {
+            Some(n) => n.v.swept - self.rv.signum() * turn_angle(n.v.q.xy(), q_v),
+            None => swept_angle(q_v, self.t_v, self.rv),
+        };
+        let v = contacts_from_tangents(self.rv, &g, &self.s_v, q_v, self.t_v, swept_v);
         // The turn Δ from the guess H to the computed H as 2|R|·tan(Δ/2) = 2|R|·(H × Q)/(R² + H·Q):
         // |R|·Δ to second order at the root, monotonic on (−π, π), and no arctangent.
         let r2 = self.rv * self.rv;
         let half = (guess.x * v.q.y - guess.y * v.q.x) / (r2 + guess.x * v.q.x + guess.y * v.q.y);
-        let residual = Vector2::new(2.0 * self.rv.abs() * half, v.q.z - x.y);
+        let residual = Vector2::new(2.0 * self.rv.abs() * half, v.q.z - guess.z);
         Some(Pass { guess, h, u, g, v, residual })
     }
 
@@ -172,27 +199,43 @@ impl Problem<'_> {
         Some(jac)
     }
 
-    /// Newton on the two H-matching equations; returns the last pass and the solve record.
-    fn solve(&self, start: Vector2<f64>, scale: f64) -> (Option<Pass>, Solve) {
+    /// Newton on the two H-matching equations; returns the last pass and the solve record. A
+    /// root across the fold of a swept angle (outside [0, 2π): a path that would wind back
+    /// past its own tangent point) is no path over both cylinders, and counts as no solution.
+    /// The start may lie across such a fold from the root, so a solve that ends there starts
+    /// once more from where it ended, with its angles read afresh in [0, 2π).
+    fn solve(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
+        let across = |p: &Pass| ![p.u.swept, p.v.swept].iter().all(|a| (0.0..TAU).contains(a));
+        let (mut pass, mut solve) = self.newton(start, scale);
+        if let Some(end) = pass.as_ref().filter(|p| across(p)) {
+            let first = solve.iterations;
+            (pass, solve) = self.newton(end.guess, scale);
+            solve.iterations += first;
+        }
+        if pass.as_ref().is_some_and(across) {
+            solve.converged = false;
+        }
+        (pass, solve)
+    }
+
+    #[inline(always)]
+    fn newton(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
         let tol = TOLERANCE * scale;
-        let r = self.rv.abs();
-        let mut x = start;
-        let Some(mut pass) = self.pass(&x) else {
+        let Some(mut pass) = self.pass(start, None) else {
             return (None, Solve { iterations: 0, converged: false });
         };
         for it in 1..=MAX_ITERATIONS {
             if pass.residual.norm() <= tol {
                 return (Some(pass), Solve { iterations: it - 1, converged: true });
             }
-            let step = self.newton_step(&x, &pass, scale);
+            let step = self.newton_step(&pass, scale);
             let mut accepted = None;
             if let Some(dx) = step {
                 let mut lambda = 1.0;
                 for _ in 0..12 {
-                    let xn = x + dx * lambda;
-                    if let Some(pn) = self.pass(&xn) {
+                    if let Some(pn) = self.pass(step_on_v(&pass.guess, &(dx * lambda)), Some(&pass)) {
                         if pn.residual.norm() < pass.residual.norm() {
-                            accepted = Some((xn, pn));
+                            accepted = Some(pn);
                             break;
                         }
                     }
@@ -200,18 +243,14 @@ impl Problem<'_> {
                 }
             }
             // The paper's fixed-point step: the computed H becomes the next guess.
-            let (xn, pn) = match accepted {
+            let pn = match accepted {
                 Some(a) => a,
-                None => {
-                    let xn = Vector2::new(pass.v.q.y.atan2(pass.v.q.x), pass.v.q.z);
-                    match self.pass(&xn) {
-                        Some(pn) => (xn, pn),
-                        None => return (Some(pass), Solve { iterations: it, converged: false }),
-                    }
-                }
+                None => match self.pass(pass.v.q, Some(&pass)) {
+                    Some(pn) => pn,
+                    None => return (Some(pass), Solve { iterations: it, converged: false }),
+                },
             };
-            let moved = ((xn.x - x.x) * r).hypot(xn.y - x.y);
-            x = xn;
+            let moved = (pn.guess - pass.guess).norm();
             pass = pn;
             // Stagnation at the rounding floor counts as converged when the residual is tiny.
             if moved <= 4.0 * f64::EPSILON * scale && pass.residual.norm() <= 1e3 * tol {
@@ -222,10 +261,11 @@ impl Problem<'_> {
         (Some(pass), Solve { iterations: MAX_ITERATIONS, converged })
     }
 
-    fn newton_step(&self, x: &Vector2<f64>, pass: &Pass, scale: f64) -> Option<Vector2<f64>> {
+    /// The Newton step (dθ_H, dz_H).
+    fn newton_step(&self, pass: &Pass, scale: f64) -> Option<Vector2<f64>> {
         let jac = match self.jacobian(pass) {
             Some(j) => j,
-            None => self.forward_differences(x, pass, scale)?,
+            None => self.forward_differences(pass, scale)?,
         };
         // Cramer's rule: the 2 × 2 system J dx = −residual.
         let det = jac.determinant();
@@ -235,20 +275,17 @@ impl Problem<'_> {
     }
 
     /// The Jacobian by forward differences (a backward one where the forward pass fails).
-    fn forward_differences(&self, x: &Vector2<f64>, pass: &Pass, scale: f64) -> Option<Matrix2<f64>> {
+    fn forward_differences(&self, pass: &Pass, scale: f64) -> Option<Matrix2<f64>> {
         let steps = [1e-7, 1e-7 * scale];
         let mut jac = Matrix2::zeros();
         for k in 0..2 {
-            let mut xp = *x;
-            xp[k] += steps[k];
-            let (col, h) = match self.pass(&xp) {
-                Some(pp) => (pp.residual - pass.residual, steps[k]),
-                None => {
-                    xp[k] = x[k] - steps[k];
-                    (pass.residual - self.pass(&xp)?.residual, steps[k])
-                }
+            let mut step = Vector2::zeros();
+            step[k] = steps[k];
+            let col = match self.pass(step_on_v(&pass.guess, &step), Some(pass)) {
+                Some(pp) => pp.residual - pass.residual,
+                None => pass.residual - self.pass(step_on_v(&pass.guess, &-step), Some(pass))?.residual,
             };
-            jac.set_column(k, &(col / h));
+            jac.set_column(k, &(col / steps[k]));
         }
         Some(jac)
     }
@@ -275,8 +312,8 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     // from P towards S, leaves (its T mapped by (E.2)), else from P itself.
     let from = cylinder_contacts(ru, &p_u, &s_u).map_or(p_v, |c| coupling.g_in_v(&c.t));
     let start = match cylinder_contacts(rv, &from, &s_v).or_else(|| cylinder_contacts(rv, &p_v, &s_v)) {
-        Some(c) => Vector2::new(c.q.y.atan2(c.q.x), c.q.z),
-        None => Vector2::new(0.0, 0.0),
+        Some(c) => c.q,
+        None => Vector3::new(rv.abs(), 0.0, 0.0),
     };
     let (pass, solve) = match &problem {
         Some(problem) => problem.solve(start, scale),
@@ -338,6 +375,34 @@ mod tests {
     use crate::Frame;
     use nalgebra::{Rotation3, Unit};
 
+    /// Where no coupled path exists because a swept angle would have to pass its fold (0 ≡ 2π),
+    /// the solve says so within a few steps: it used to creep along the fold until its
+    /// iteration cap. Over random pairs of cylinders three radii apart, every solve that finds
+    /// no coupled path ends within 20 steps, and such cases do occur.
+    #[test]
+    fn a_root_across_a_fold_ends_the_solve_quickly() {
+        let mut rng = crate::numeric::SplitMix(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.uniform();
+        let (mut across, mut slowest) = (0, 0);
+        for _ in 0..8000 {
+            let tilt =
+                Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(next(), next(), 1.0)), next().abs());
+            let fu = Frame { origin: Vector3::zeros(), axes: Matrix3::identity() };
+            let fv = Frame { origin: Vector3::new(3.0, 0.0, 0.0), axes: tilt.into_inner() };
+            let (u, v) = (Cylinder::new("u", 0.8, fu).unwrap(), Cylinder::new("v", 0.8, fv).unwrap());
+            let p = Vector3::new(-2.75 + 1.25 * next(), 1.5 * next(), 2.0 * next());
+            let s = Vector3::new(5.75 + 1.25 * next(), 1.5 * next(), 2.0 * next());
+            let solve = wrap_double_cylinder(&u, &v, &p, &s).solve.unwrap();
+            if !solve.converged {
+                across += 1;
+                slowest = slowest.max(solve.iterations);
+            }
+        }
+        assert!(across >= 5, "only {across} cases without a coupled path");
+        assert!(slowest <= 20, "a solve without a coupled path took {slowest} steps");
+        eprintln!("{across} of 8000 cases without a coupled path, the slowest ended in {slowest} steps");
+    }
+
     /// The analytic Jacobian against central differences of the pass, at random guesses H over
     /// random pairs of cylinders (both signs of radius): within 1e-6 relative (the extrapolated
     /// differences are good to about 1e-9 here).
@@ -358,7 +423,8 @@ mod tests {
             let s = fv.origin + Vector3::new(3.0 + next(), 2.0 * next(), 2.0 * next());
             let Some(problem) = Problem::new(ru, rv, fu.to_local(&p), fv.to_local(&s), &coupling) else { continue };
             let guess = Vector2::new(3.0 * next(), next());
-            let Some(pass) = problem.pass(&guess) else { continue };
+            let on_v = |x: Vector2<f64>| Vector3::new(rv.abs() * x.x.cos(), rv.abs() * x.x.sin(), x.y);
+            let Some(pass) = problem.pass(on_v(guess), None) else { continue };
             let Some(jac) = problem.jacobian(&pass) else { continue };
             // Beyond |Δ| = 168° 2|R| tan(Δ/2) is too steep for differences to check it.
             if pass.residual[0].abs() > 20.0 * rv.abs() {
@@ -372,7 +438,8 @@ mod tests {
                     let (mut a, mut b) = (guess, guess);
                     a[k] += h;
                     b[k] -= h;
-                    Some((problem.pass(&a)?.residual - problem.pass(&b)?.residual) / (2.0 * h))
+                    let (a, b) = (problem.pass(on_v(a), Some(&pass))?, problem.pass(on_v(b), Some(&pass))?);
+                    Some((a.residual - b.residual) / (2.0 * h))
                 };
                 match (central(1e-4), central(5e-5)) {
                     (Some(d1), Some(d2)) => fd.set_column(k, &((4.0 * d2 - d1) / 3.0)),

@@ -10,7 +10,7 @@
 //! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
-//! guess). A step turns H by a rational rotation (`step_on_v`), and each pass carries the
+//! guess). A step turns H about V's axis from where it is, and each pass carries the
 //! swept angles on from the pass it steps from, so that the equations stay continuous across
 //! the fold 0 ≡ 2π of a swept angle: where the coupled path does not exist, the solve meets a
 //! root with a swept angle outside [0, 2π) in a few steps instead of stalling at the fold, and
@@ -37,13 +37,13 @@ use super::cylinder::{
     contacts_from_tangents, cylinder_contacts, segment_cuts_cylinder, wrap_cylinder, CylinderContacts,
 };
 use super::tangency::is_inside;
-use super::tangency::{swept_angle, tangent_from_start, tangent_to_end, turn_angle};
+use super::tangency::{rotate, swept_angle, tangent_from_start, tangent_to_end, turn_angle};
 use super::{Cylinder, Solve, Status, WrapResult};
 
 /// Relative residual at which the coupled solve has converged.
 pub const TOLERANCE: f64 = 1e-13;
 /// Iteration cap of the coupled solve.
-pub const MAX_ITERATIONS: u32 = 100;
+pub const MAX_ITERATIONS: u32 = 50;
 
 /// The rigid map between the two cylinder frames: (E.1) h = V + Mᵀ H and (E.2) g = U + M G.
 struct Coupling {
@@ -131,15 +131,11 @@ impl<'a> Problem<'a> {
     }
 }
 
-/// The point of V's surface a step (dθ, dz) from `h`: turned about the axis by φ with
-/// tan(φ/2) = dθ/2, which is dθ to third order (so the Newton step in (θ_H, z_H) keeps its
-/// quadratic convergence) and is a rotation without trigonometry: cos φ = (1 − t²)/(1 + t²),
-/// sin φ = 2t/(1 + t²), t = dθ/2.
+/// The point of V's surface a step (dθ, dz) from `h`: turned about the axis by dθ and moved
+/// along it by dz.
 fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
-    let t = 0.5 * step.x;
-    let d = 1.0 / (1.0 + t * t);
-    let (c, s) = ((1.0 - t * t) * d, 2.0 * t * d);
-    Vector3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z + step.y)
+    let turned = rotate(h.xy(), step.x);
+    Vector3::new(turned.x, turned.y, h.z + step.y)
 }
 
 impl Problem<'_> {
@@ -202,12 +198,12 @@ impl Problem<'_> {
     /// Newton on the two H-matching equations; returns the last pass and the solve record. A
     /// root across the fold of a swept angle (outside [0, 2π): a path that would wind back
     /// past its own tangent point) is no path over both cylinders, and counts as no solution.
-    /// The start may lie across such a fold from the root, so a solve that ends there starts
-    /// once more from where it ended, with its angles read afresh in [0, 2π).
+    /// The start may lie across such a fold from the root, so a solve that converges there
+    /// starts once more from where it ended, with its angles read afresh in [0, 2π).
     fn solve(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
         let across = |p: &Pass| ![p.u.swept, p.v.swept].iter().all(|a| (0.0..TAU).contains(a));
         let (mut pass, mut solve) = self.newton(start, scale);
-        if let Some(end) = pass.as_ref().filter(|p| across(p)) {
+        if let Some(end) = pass.as_ref().filter(|p| solve.converged && across(p)) {
             let first = solve.iterations;
             (pass, solve) = self.newton(end.guess, scale);
             solve.iterations += first;

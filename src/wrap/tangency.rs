@@ -65,6 +65,16 @@ pub fn swept_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> f64 {
     }
 }
 
+/// Σ c_k w^k by Estrin's scheme (pairs, then pairs of pairs): the same sum as Horner's rule in
+/// half its chain of dependent steps, which is what a solve that waits on every result pays.
+#[inline]
+fn series(w: f64, c: [f64; 8]) -> f64 {
+    let (w2, w4) = (w * w, w * w * w * w);
+    let low = (c[0] + c[1] * w) + (c[2] + c[3] * w) * w2;
+    let high = (c[4] + c[5] * w) + (c[6] + c[7] * w) * w2;
+    low + high * w4
+}
+
 /// The signed angle (−π, π] that turns the direction of `from` onto that of `to` about the
 /// origin, counter-clockwise positive: atan2(from × to, from · to). A solver that moves a
 /// tangent point a little at a time asks for this angle often and for small values, so below
@@ -75,12 +85,29 @@ pub fn turn_angle(from: Vector2<f64>, to: Vector2<f64>) -> f64 {
     let (cross, dot) = (from.x * to.y - from.y * to.x, from.dot(&to));
     if dot > 0.0 && cross.abs() <= 0.1 * dot {
         let z = cross / dot;
-        // atan z = z (1 − z²/3 + z⁴/5 − … − z¹⁴/15), by Horner's rule in z².
-        let coefficients = [-1.0 / 15.0, 1.0 / 13.0, -1.0 / 11.0, 1.0 / 9.0, -1.0 / 7.0, 1.0 / 5.0, -1.0 / 3.0, 1.0];
-        z * coefficients.iter().fold(0.0, |acc, c| acc * (z * z) + c)
+        // atan z = z (1 − z²/3 + z⁴/5 − … − z¹⁴/15).
+        z * series(z * z, [1.0, -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0, 1.0 / 13.0, -1.0 / 15.0])
     } else {
         cross.atan2(dot)
     }
+}
+
+/// `v` turned counter-clockwise about the origin by `angle`. The solver that asks for this
+/// turns by small angles most of the time, so below a tenth of a radian sin and cos are their
+/// Taylor series, summed to the x⁹ and x¹⁰ terms (the first terms left out are below 1e-17 of
+/// the sums); above it, libm's.
+#[inline]
+pub fn rotate(v: Vector2<f64>, angle: f64) -> Vector2<f64> {
+    let (s, c) = if angle.abs() <= 0.1 {
+        let x2 = angle * angle;
+        // sin x = x (1 − x²/3! + … + x⁸/9!), cos x = 1 − x²/2! + … − x¹⁰/10!.
+        let sin = angle * series(x2, [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0, 0.0, 0.0, 0.0]);
+        let cos = series(x2, [1.0, -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0, -1.0 / 3_628_800.0, 0.0, 0.0]);
+        (sin, cos)
+    } else {
+        angle.sin_cos()
+    };
+    Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
 /// (A.2) The wrapping condition: the obstacle via points are active unless R·Det < 0, with
@@ -158,6 +185,21 @@ mod tests {
         assert!(worst <= 2.0, "worst {worst} ulp");
         assert_eq!(turn_angle(Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0)), PI);
         assert_eq!(turn_angle(Vector2::new(1.0, 0.0), Vector2::new(0.0, -2.0)), -FRAC_PI_2);
+    }
+
+    /// The series branch against sin_cos across its range and just outside it: within 2 ulp
+    /// of the rotated point's size.
+    #[test]
+    fn rotate_matches_sin_cos() {
+        let v = Vector2::new(0.3, -1.7);
+        let mut worst = 0.0f64;
+        for k in 0..200_001 {
+            let angle = (k as f64 - 100_000.0) * 1.2e-6;
+            let (s, c) = angle.sin_cos();
+            let exact = Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+            worst = worst.max((rotate(v, angle) - exact).norm() / (v.norm() * f64::EPSILON));
+        }
+        assert!(worst <= 2.0, "worst {worst} ulp");
     }
 
     #[test]

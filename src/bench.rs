@@ -12,6 +12,7 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::eval::{DeviceChoice, Evaluator};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
 use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
 
@@ -39,6 +40,36 @@ impl Row {
     pub fn ns_per_eval(&self) -> f64 {
         1e9 * self.median_seconds / self.evals as f64
     }
+}
+
+/// Everything one `musclewrap bench` run measured.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// One row per (workload, path).
+    pub rows: Vec<Row>,
+    /// The iteration counts of each workload's iterative obstacle sets.
+    pub iterations: Vec<Iterations>,
+    /// The GPU adapter's name, `None` when there is none (then no GPU rows).
+    pub adapter: Option<String>,
+}
+
+/// How the root solves of one iterative obstacle set went over one workload's poses, on the f64
+/// reference: the iteration counts behind its time per evaluation.
+#[derive(Clone, Debug)]
+pub struct Iterations {
+    /// Workload name.
+    pub workload: String,
+    /// The obstacle set's kind (`double_cylinder`, `capped_cylinder`, `ellipsoid`).
+    pub set: String,
+    /// Evaluations of that set: one per (pose, line, obstacle of the kind).
+    pub evaluations: usize,
+    /// Mean iterations per evaluation (double cylinder: Newton steps; capped cylinder: root-solver
+    /// steps of (F.9); ellipsoid: shooting iterations).
+    pub mean: f64,
+    /// The most iterations any evaluation took.
+    pub max: u32,
+    /// Evaluations whose solve did not converge (flagged in results).
+    pub not_converged: usize,
 }
 
 /// A synthetic hinge model whose `n` lines all wrap (or not) over one kind of obstacle set:
@@ -80,11 +111,7 @@ fn time_path(
     device: DeviceChoice,
     threads: Option<usize>,
 ) -> Result<Vec<f64>> {
-    let n_poses = (evals / lines.len().max(1)).max(1);
-    let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
-    let c = &model.coordinates[coordinate];
-    let (lo, hi) = model.sweep.first().map_or((c.min, c.max), |a| (a.value(0), a.value(a.len().saturating_sub(1))));
-    let axis = crate::model::GridAxis::spanning(coordinate, lo.to_degrees(), hi.to_degrees(), n_poses);
+    let grid = workload_grid(model, lines, evals);
     let mut ev = Evaluator::new(model, lines.to_vec(), device, 1 << 16, &[])?;
     let pool = match threads {
         Some(t) => Some(
@@ -96,7 +123,7 @@ fn time_path(
         None => None,
     };
     let mut once = || -> Result<f64> {
-        let mut source = PoseSource::Grid(Grid::new(model, vec![axis.clone()]));
+        let mut source = PoseSource::Grid(grid.clone());
         let start = Instant::now();
         let mut sum = 0.0;
         ev.run(&mut source, 1 << 16, |chunk| {
@@ -117,6 +144,55 @@ fn time_path(
     }
 }
 
+/// The poses a workload runs over: `evals / lines` poses spanning the model's first swept
+/// coordinate (its `[sweep]`, or its first coordinate over its range).
+fn workload_grid(model: &Model, lines: &[Line], evals: usize) -> Grid {
+    let n_poses = (evals / lines.len().max(1)).max(1);
+    let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
+    let c = &model.coordinates[coordinate];
+    let (lo, hi) = model.sweep.first().map_or((c.min, c.max), |a| (a.value(0), a.value(a.len().saturating_sub(1))));
+    Grid::new(model, vec![crate::model::GridAxis::spanning(coordinate, lo.to_degrees(), hi.to_degrees(), n_poses)])
+}
+
+/// The iteration counts of every iterative obstacle set among `lines` over the workload's poses,
+/// one entry per kind of set, from the f64 reference (untimed).
+fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize) -> Vec<Iterations> {
+    let grid = workload_grid(model, lines, evals);
+    let mut q = model.default_pose();
+    let mut found: Vec<Iterations> = Vec::new();
+    for pose in 0..grid.axes().iter().map(|a| a.len()).product() {
+        grid.pose(pose, &mut q);
+        let frames = body_frames(model, &q);
+        let placed = place_obstacles(model, &frames);
+        for line in lines {
+            visit_pieces(line, &q, &frames, &placed, |piece| {
+                let Piece::Wrap { placed: set, p, s, .. } = piece else { return };
+                let Some(solve) = set.wrap_finite(&p.x, &s.x).solve else { return };
+                let k = match found.iter().position(|f| f.set == set.kind()) {
+                    Some(k) => k,
+                    None => {
+                        found.push(Iterations {
+                            workload: workload.to_string(),
+                            set: set.kind().to_string(),
+                            evaluations: 0,
+                            mean: 0.0,
+                            max: 0,
+                            not_converged: 0,
+                        });
+                        found.len() - 1
+                    }
+                };
+                let f = &mut found[k];
+                f.evaluations += 1;
+                f.mean += (solve.iterations as f64 - f.mean) / f.evaluations as f64;
+                f.max = f.max.max(solve.iterations);
+                f.not_converged += usize::from(!solve.converged);
+            });
+        }
+    }
+    found
+}
+
 fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
@@ -134,18 +210,12 @@ pub fn peak_memory() -> Option<u64> {
 /// Runs every workload on every path. `evals` per repetition (the iterative sets and the whole
 /// model take a tenth: they are 10-1000 times slower per evaluation); `model` is the whole-model
 /// workload.
-pub fn run(
-    evals: usize,
-    reps: usize,
-    model: &Model,
-    model_name: &str,
-    mut log: impl FnMut(&Row),
-) -> Result<(Vec<Row>, Option<String>)> {
+pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: impl FnMut(&Row)) -> Result<Report> {
     let threads = rayon::current_num_threads();
     let gpu = crate::gpu::GpuContext::from_env()?;
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
     drop(gpu);
-    let mut rows = Vec::new();
+    let (mut rows, mut iterations) = (Vec::new(), Vec::new());
     let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
     for kind in ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"] {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
@@ -161,6 +231,7 @@ pub fn run(
     workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
     workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
     for (name, m, lines, n) in &workloads {
+        iterations.extend(solver_iterations(name, m, lines, *n));
         let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
             ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
             (format!("cpu-{threads}-threads"), DeviceChoice::Cpu, None),
@@ -182,7 +253,7 @@ pub fn run(
             rows.push(row);
         }
     }
-    Ok((rows, adapter))
+    Ok(Report { rows, iterations, adapter })
 }
 
 /// The table: evaluations/s, ns/evaluation and the ratio of each path to CPU 1 thread.
@@ -209,8 +280,24 @@ pub fn table(rows: &[Row]) -> String {
     out
 }
 
+/// The iteration counts, one line per (workload, iterative obstacle set).
+pub fn iterations_table(iterations: &[Iterations]) -> String {
+    let mut out = format!(
+        "{:<26} {:<16} {:>12} {:>10} {:>6} {:>14}\n",
+        "workload", "obstacle set", "evaluations", "mean iter", "max", "not converged"
+    );
+    for i in iterations {
+        out.push_str(&format!(
+            "{:<26} {:<16} {:>12} {:>10.2} {:>6} {:>14}\n",
+            i.workload, i.set, i.evaluations, i.mean, i.max, i.not_converged
+        ));
+    }
+    out
+}
+
 /// `bench.json`.
-pub fn json(rows: &[Row], adapter: Option<&str>, reps: usize) -> serde_json::Value {
+pub fn json(report: &Report, reps: usize) -> serde_json::Value {
+    let (rows, adapter) = (&report.rows, &report.adapter);
     json!({
         "adapter": adapter,
         "cpu_threads": rayon::current_num_threads(),
@@ -221,6 +308,10 @@ pub fn json(rows: &[Row], adapter: Option<&str>, reps: usize) -> serde_json::Val
             "workload": r.workload, "path": r.path, "evals": r.evals,
             "median_seconds": r.median_seconds, "seconds": r.seconds,
             "evals_per_second": r.evals_per_second(), "ns_per_eval": r.ns_per_eval(),
+        })).collect::<Vec<_>>(),
+        "solver_iterations": report.iterations.iter().map(|i| json!({
+            "workload": i.workload, "obstacle_set": i.set, "evaluations": i.evaluations,
+            "mean": i.mean, "max": i.max, "not_converged": i.not_converged,
         })).collect::<Vec<_>>(),
     })
 }

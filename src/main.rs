@@ -319,16 +319,18 @@ fn bench(evals: usize, model: &str, out: &std::path::Path, reps: usize) -> muscl
     let (m, _) = load_model(model)?;
     musclewrap::sweep::check_writable(out)?;
     let name = std::path::Path::new(model).file_stem().map_or(model.to_string(), |s| s.to_string_lossy().to_string());
-    let (rows, adapter) = musclewrap::bench::run(evals, reps.max(1), &m, &name, |r| {
+    let report = musclewrap::bench::run(evals, reps.max(1), &m, &name, |r| {
         eprintln!("musclewrap: {} on {}: {:.1} ns/eval", r.workload, r.path, r.ns_per_eval());
     })?;
-    println!("adapter: {}", adapter.as_deref().unwrap_or("none (GPU rows omitted)"));
+    println!("adapter: {}", report.adapter.as_deref().unwrap_or("none (GPU rows omitted)"));
     println!("cpu threads: {}", rayon::current_num_threads());
-    print!("{}", musclewrap::bench::table(&rows));
+    print!("{}", musclewrap::bench::table(&report.rows));
+    println!("\nroot solves (f64 reference, same poses):");
+    print!("{}", musclewrap::bench::iterations_table(&report.iterations));
     if let Some(p) = musclewrap::bench::peak_memory() {
         println!("peak memory: {:.1} MiB", p as f64 / 1048576.0);
     }
-    let json = musclewrap::bench::json(&rows, adapter.as_deref(), reps);
+    let json = musclewrap::bench::json(&report, reps);
     let path = out.join("bench.json");
     musclewrap::io::npy::write_atomic(&path, serde_json::to_string_pretty(&json).expect("JSON").as_bytes())?;
     println!("wrote {}", path.display());

@@ -231,7 +231,6 @@ pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: 
     workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
     workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
     for (name, m, lines, n) in &workloads {
-        iterations.extend(solver_iterations(name, m, lines, *n));
         let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
             ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
             (format!("cpu-{threads}-threads"), DeviceChoice::Cpu, None),
@@ -252,6 +251,7 @@ pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: 
             log(&row);
             rows.push(row);
         }
+        iterations.extend(solver_iterations(name, m, lines, *n));
     }
     Ok(Report { rows, iterations, adapter })
 }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
-use crate::gpu::lean::LeanRunner;
+use crate::gpu::lean::{Finished, LeanRunner, LineOutputs};
 use crate::gpu::{AdapterSummary, GpuContext};
 use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
 use crate::lean::{self, LeanPlan};
@@ -222,13 +222,6 @@ impl Runner {
         match self {
             Runner::Lean(r) => r.max_poses(),
             Runner::Full(r) => r.max_poses(),
-        }
-    }
-
-    fn finish(&mut self, ctx: &GpuContext) -> Result<Option<batch::GpuChunk>> {
-        match self {
-            Runner::Lean(r) => r.finish(ctx),
-            Runner::Full(r) => r.finish(ctx),
         }
     }
 }
@@ -480,17 +473,45 @@ impl<'m> Evaluator<'m> {
         let mut batch = Batch::zeros(n_poses, n_lines, n_m);
         fill_cpu(self.model, &self.lines, &self.lean, &self.on_cpu, poses, &self.moments, &mut batch);
         let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
-        let out = g.runner.finish(&g.ctx)?.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        let missing = || Error::Gpu("a chunk went missing".into());
+        let wrong = |n: usize| Error::Gpu(format!("chunk of {n} poses came back for {n_poses}"));
+        let (model, lines, moments, on_gpu) = (self.model, &self.lines, &self.moments, &g.on_gpu);
+        let n_c = model.coordinates.len();
+        let out = match &mut g.runner {
+            // The lean kernel's answers go straight from the mapped buffers into the batch;
+            // the few that are not finite are evaluated again here.
+            Runner::Lean(r) => {
+                let outputs = LineOutputs {
+                    n_lines,
+                    columns: on_gpu,
+                    lengths: &mut batch.lengths,
+                    status: &mut batch.status,
+                    flags: &mut batch.flags,
+                };
+                let Finished { n_poses: n, not_finite } = r.finish_into(&g.ctx, outputs)?.ok_or_else(missing)?;
+                if n != n_poses {
+                    return Err(wrong(n));
+                }
+                for &(k, l) in &not_finite {
+                    let q = &poses[k * n_c..(k + 1) * n_c];
+                    let r = evaluate_line(model, &lines[l], q, &body_frames(model, q));
+                    let i = k * n_lines + l;
+                    (batch.lengths[i], batch.status[i], batch.flags[i]) = (r.length, status_code(r.status), r.flags);
+                }
+                g.fallbacks += not_finite.len();
+                return Ok(batch);
+            }
+            Runner::Full(r) => r.finish(&g.ctx)?.ok_or_else(missing)?,
+        };
         if out.n_poses != n_poses {
-            return Err(Error::Gpu(format!("chunk of {} poses came back for {n_poses}", out.n_poses)));
+            return Err(wrong(out.n_poses));
         }
         // The GPU lines' answers into the batch, poses in parallel (on a fast GPU this merge,
         // not the kernel, bounds the whole run).
-        let (m, n_c) = (g.on_gpu.len(), self.model.coordinates.len());
+        let m = on_gpu.len();
         if m == 0 {
             return Ok(batch);
         }
-        let (model, lines, moments, on_gpu) = (self.model, &self.lines, &self.moments, &g.on_gpu);
         let mut empty = vec![0.0; n_poses];
         let arms_out: &mut [f64] = if n_m > 0 { &mut batch.moment_arms } else { &mut empty };
         let fallbacks: usize = batch

@@ -9,7 +9,6 @@
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
-use super::batch::GpuChunk;
 use super::layout::{vec4, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
 use super::{shaders, GpuContext, InFlight};
 use crate::error::{Error, Result};
@@ -115,30 +114,66 @@ impl LeanLines {
     }
 
     /// Per (pose, line): the sum of its pieces' lengths (f64), their highest status and the
-    /// union of their flags, from the kernel's answers per (pose, piece).
-    fn lines_of(&self, n_poses: usize, lengths: &[f32], words: &[u32]) -> GpuChunk {
-        let (n_lines, n_pieces) = (self.lines.len(), self.pieces.len());
-        let mut chunk = GpuChunk {
-            n_poses,
-            lengths: vec![0.0; n_poses * n_lines],
-            status: vec![0; n_poses * n_lines],
-            contacts: None,
-            moments: Vec::new(),
-        };
-        if n_lines == 0 {
-            return chunk;
+    /// union of their flags, from the kernel's answers per (pose, piece), written straight into
+    /// `out`. Returns the (pose, column) of every line whose sum is not finite (its status and
+    /// flags are left unwritten there).
+    fn write_lines(&self, lengths: &[f32], words: &[u32], out: LineOutputs<'_>) -> Vec<(usize, usize)> {
+        let n_pieces = self.pieces.len();
+        let LineOutputs { n_lines, columns, lengths: out_lengths, status: out_status, flags: out_flags } = out;
+        if self.lines.is_empty() || n_lines == 0 {
+            return Vec::new();
         }
-        let poses = chunk.lengths.par_chunks_mut(n_lines).zip(chunk.status.par_chunks_mut(n_lines)).enumerate();
-        poses.for_each(|(k, (length, status))| {
-            let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
-            for (j, range) in self.lines.iter().enumerate() {
-                length[j] = l[range.clone()].iter().map(|&x| x as f64).sum();
-                status[j] =
-                    w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
-            }
-        });
-        chunk
+        let poses = out_lengths
+            .par_chunks_mut(n_lines)
+            .zip(out_status.par_chunks_mut(n_lines))
+            .zip(out_flags.par_chunks_mut(n_lines))
+            .enumerate();
+        poses
+            .map(|(k, ((length, status), flags))| {
+                let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
+                let mut not_finite = Vec::new();
+                for (range, &c) in self.lines.iter().zip(columns) {
+                    length[c] = l[range.clone()].iter().map(|&x| x as f64).sum();
+                    let word =
+                        w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
+                    if length[c].is_finite() {
+                        (status[c], flags[c]) = ((word & 0xff) as u8, (word >> 8) as u8);
+                    } else {
+                        not_finite.push((k, c));
+                    }
+                }
+                not_finite
+            })
+            .reduce(Vec::new, |mut a, b| {
+                a.extend(b);
+                a
+            })
     }
+}
+
+/// A chunk [`LeanRunner::finish_into`] wrote.
+pub struct Finished {
+    /// Its number of poses.
+    pub n_poses: usize,
+    /// The (pose, column) of every answer that is not finite, for the caller to evaluate
+    /// again: their status and flags are left unwritten.
+    pub not_finite: Vec<(usize, usize)>,
+}
+
+/// Where [`LeanRunner::finish_into`] writes a chunk's answers: the whole batch's row-major
+/// (pose, line) arrays, `n_lines` lines a pose, of which the runner's lines are the columns
+/// `columns`, in the order the runner was given them.
+pub struct LineOutputs<'a> {
+    /// Lines a pose in the arrays.
+    pub n_lines: usize,
+    /// The column of each of the runner's lines.
+    pub columns: &'a [usize],
+    /// Length per (pose, line).
+    pub lengths: &'a mut [f64],
+    /// Status code per (pose, line).
+    pub status: &'a mut [u8],
+    /// Flags per (pose, line).
+    pub flags: &'a mut [u8],
 }
 
 struct Slot {
@@ -302,27 +337,44 @@ impl LeanRunner {
         repeats: usize,
     ) -> Result<f64> {
         self.start(ctx, model, poses, n_poses)?;
-        self.finish(ctx)?;
+        let n_lines = self.plan.lines.len();
+        let columns: Vec<usize> = (0..n_lines).collect();
+        let (mut lengths, mut status, mut flags) =
+            (vec![0.0; n_poses * n_lines], vec![0; n_poses * n_lines], vec![0; n_poses * n_lines]);
+        let outputs =
+            LineOutputs { n_lines, columns: &columns, lengths: &mut lengths, status: &mut status, flags: &mut flags };
+        self.finish_into(ctx, outputs)?;
         let slot = self.slots.last();
         ctx.time_dispatches(&self.pipeline, &slot.bind, self.dispatch(ctx, n_poses).0, repeats)
     }
 
-    /// Waits for the oldest chunk in flight and reads it back; `None` when nothing is in flight.
-    pub fn finish(&mut self, ctx: &GpuContext) -> Result<Option<GpuChunk>> {
+    /// Waits for the oldest chunk in flight and writes its lines' answers into `out`, straight
+    /// from the mapped buffers; `None` when nothing is in flight.
+    pub fn finish_into(&mut self, ctx: &GpuContext, out: LineOutputs<'_>) -> Result<Option<Finished>> {
         let Some((slot, n_poses, index)) = self.slots.oldest() else {
             return Ok(None);
         };
+        if out.columns.len() != self.plan.lines.len()
+            || [out.lengths.len(), out.status.len(), out.flags.len()].iter().any(|&n| n != n_poses * out.n_lines)
+        {
+            return Err(Error::Gpu(format!(
+                "outputs for {} lines of {} poses do not fit a chunk of {n_poses} poses and {} lines",
+                out.columns.len(),
+                out.lengths.len() / out.n_lines.max(1),
+                self.plan.lines.len()
+            )));
+        }
         let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
         let plan = &self.plan;
-        let chunk =
+        let not_finite =
             ctx.with_mapped(&[(&slot.read_length, bytes), (&slot.read_status, bytes)], Some(index), |data| {
                 // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
                 match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
-                    _ if bytes == 0 => Ok(plan.lines_of(n_poses, &[], &[])),
-                    (Ok(lengths), Ok(words)) => Ok(plan.lines_of(n_poses, lengths, words)),
+                    _ if bytes == 0 => Ok(Vec::new()),
+                    (Ok(lengths), Ok(words)) => Ok(plan.write_lines(lengths, words, out)),
                     _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
                 }
             })??;
-        Ok(Some(chunk))
+        Ok(Some(Finished { n_poses, not_finite }))
     }
 }

@@ -19,7 +19,9 @@
 //! step costs one pass rather than three; where a link degenerates (a point on a surface, a
 //! zero length) it is taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because
 //! the computed H is always on V's surface. Convergence: residual below
-//! [`TOLERANCE`]·(scale of the problem), at most [`MAX_ITERATIONS`] steps.
+//! [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
+//! backtracked one lowers it (the rounding floor of an ill-conditioned root), at most
+//! [`MAX_ITERATIONS`] steps.
 //!
 //! Then the wrapping conditions (E.3), (E.4): U inactive → the single cylinder V from P to S;
 //! V inactive → the single cylinder U; that single cylinder inactive too → the straight line.
@@ -238,6 +240,12 @@ impl Problem<'_> {
                     lambda *= 0.5;
                 }
             }
+            // At the rounding floor of an ill-conditioned root no step lowers the residual:
+            // converged when it is tiny (as for stagnation below), where the fixed-point step
+            // would throw the solve far away again.
+            if accepted.is_none() && pass.residual.norm() <= 1e3 * tol {
+                return (Some(pass), Solve { iterations: it - 1, converged: true });
+            }
             // The paper's fixed-point step: the computed H becomes the next guess.
             let pn = match accepted {
                 Some(a) => a,
@@ -397,6 +405,36 @@ mod tests {
         assert!(across >= 5, "only {across} cases without a coupled path");
         assert!(slowest <= 20, "a solve without a coupled path took {slowest} steps");
         eprintln!("{across} of 8000 cases without a coupled path, the slowest ended in {slowest} steps");
+    }
+
+    /// A root where the residual stops falling at about 1e-12 of the problem's size, above the
+    /// 1e-13 tolerance (one of 100,000 random cases three radii apart): the solve counts that
+    /// rounding floor as converged, where it used to take the fixed-point step far from the
+    /// root and end unconverged after 50 steps, on the single cylinder V.
+    #[test]
+    fn a_root_at_its_rounding_floor_counts_as_converged() {
+        let fu = Frame { origin: Vector3::zeros(), axes: Matrix3::identity() };
+        let axes = Matrix3::from_column_slice(&[
+            0.7073691426992476,
+            0.6347735015629419,
+            0.3109525649845223,
+            -0.5411786493551831,
+            0.7693521698242305,
+            -0.3394450003591868,
+            -0.4547027220492873,
+            0.07183202976577016,
+            0.8877418510246649,
+        ]);
+        let fv = Frame { origin: Vector3::new(2.5602250166960276, -0.6542804868484273, -0.8789513968969063), axes };
+        let (u, v) =
+            (Cylinder::new("u", 0.9374955639576343, fu).unwrap(), Cylinder::new("v", -0.8538432097092239, fv).unwrap());
+        let p = Vector3::new(-2.320438170634079, -1.7492972230179298, -0.08155115807899094);
+        let s = Vector3::new(4.090199266410155, -1.0476900665661484, 1.04290727544738);
+        let w = wrap_double_cylinder(&u, &v, &p, &s);
+        assert!(w.solve.unwrap().converged, "{:?}", w.solve);
+        assert_eq!(w.active, Some([true, true]));
+        // The length the solve found before the fold handling, 31 steps then.
+        assert!((w.length - 7.588891531751159).abs() < 1e-9 * w.length, "{}", w.length);
     }
 
     /// The analytic Jacobian against central differences of the pass, at random guesses H over

@@ -293,7 +293,7 @@ impl LeanRunner {
 
     /// Builds the frame tables of a chunk of `n_poses` poses (`poses`: row-major, one value per
     /// model coordinate, radians) from their body frames, uploads them and starts the kernel.
-    /// At most two chunks are in flight: [`LeanRunner::finish`] the oldest first.
+    /// At most two chunks are in flight: [`LeanRunner::finish_into`] the oldest first.
     pub fn start(&mut self, ctx: &GpuContext, model: &Model, poses: &[f64], n_poses: usize) -> Result<()> {
         let n = model.coordinates.len();
         if n_poses > self.max_poses || n_poses == 0 || poses.len() != n_poses * n {

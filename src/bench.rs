@@ -64,7 +64,8 @@ pub struct Iterations {
     /// Evaluations of that set: one per (pose, line, obstacle of the kind).
     pub evaluations: usize,
     /// Mean iterations per evaluation (double cylinder: Newton steps; capped cylinder: root-solver
-    /// steps of (F.9); ellipsoid: shooting iterations).
+    /// steps of (F.9); ellipsoid: shooting iterations). An evaluation that needed no solve (a
+    /// bounding point inside, a case the closed form settles) counts with 0.
     pub mean: f64,
     /// The most iterations any evaluation took.
     pub max: u32,

@@ -351,10 +351,12 @@ impl LeanRunner {
     /// Waits for the oldest chunk in flight and writes its lines' answers into `out`, straight
     /// from the mapped buffers; `None` when nothing is in flight.
     pub fn finish_into(&mut self, ctx: &GpuContext, out: LineOutputs<'_>) -> Result<Option<Finished>> {
-        let Some((slot, n_poses, index)) = self.slots.oldest() else {
+        // Checked before the chunk is taken, so that a wrong call loses nothing.
+        let Some(n_poses) = self.slots.oldest_poses() else {
             return Ok(None);
         };
         if out.columns.len() != self.plan.lines.len()
+            || out.columns.iter().any(|&c| c >= out.n_lines)
             || [out.lengths.len(), out.status.len(), out.flags.len()].iter().any(|&n| n != n_poses * out.n_lines)
         {
             return Err(Error::Gpu(format!(
@@ -364,6 +366,9 @@ impl LeanRunner {
                 self.plan.lines.len()
             )));
         }
+        let Some((slot, n_poses, index)) = self.slots.oldest() else {
+            return Ok(None);
+        };
         let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
         let plan = &self.plan;
         let not_finite =

@@ -351,12 +351,22 @@ impl<S> InFlight<S> {
         self.next = 1 - self.next;
     }
 
+    /// The number of poses of the oldest chunk in flight, which stays in flight.
+    pub fn oldest_poses(&self) -> Option<usize> {
+        let k = self.oldest_index()?;
+        self.sets[k].1.as_ref().map(|(n, _)| *n)
+    }
+
     /// Takes the oldest chunk in flight: its set, poses and submission; `None` when idle.
     pub fn oldest(&mut self) -> Option<(&mut S, usize, wgpu::SubmissionIndex)> {
-        // The oldest chunk is in the set after the one the next chunk will use.
-        let k = [self.next, 1 - self.next].into_iter().find(|&k| self.sets[k].1.is_some())?;
+        let k = self.oldest_index()?;
         let (set, flight) = &mut self.sets[k];
         flight.take().map(|(n, index)| (set, n, index))
+    }
+
+    /// The oldest chunk is in the set after the one the next chunk will use.
+    fn oldest_index(&self) -> Option<usize> {
+        [self.next, 1 - self.next].into_iter().find(|&k| self.sets[k].1.is_some())
     }
 
     /// The set the last chunk went into.

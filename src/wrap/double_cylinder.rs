@@ -10,18 +10,20 @@
 //! (θ_H, z_H) and solve the two matching equations (the turn Δθ_H as 2|R_V| tan(Δθ_H/2), the
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
-//! guess). A step turns H about V's axis from where it is, and each pass carries the
-//! swept angles on from the pass it steps from, so that the equations stay continuous across
-//! the fold 0 ≡ 2π of a swept angle: where the coupled path does not exist, the solve meets a
-//! root with a swept angle outside [0, 2π) in a few steps instead of stalling at the fold, and
-//! such a root counts as no solution. The Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on
-//! V (B.6, D.4), each link differentiated in closed form below (`tangent_gradients`), so that a
-//! step costs one pass rather than three; where a link degenerates (a point on a surface, a
-//! zero length) it is taken by forward differences instead. The third matching equation of the paper, the radial one, holds identically because
-//! the computed H is always on V's surface. Convergence: residual below
+//! guess). A step turns H about V's axis from where it is, and each pass carries the swept
+//! angles on from the pass it steps from, so that the equations stay continuous across the
+//! fold 0 ≡ 2π of a swept angle (near it: far from it a negative angle makes the arc negative,
+//! and the z of (D.4), (D.5) has a pole where the whole cross-section length vanishes): where
+//! the coupled path does not exist, the solve meets a root with a swept angle outside [0, 2π)
+//! in a few steps instead of stalling at the fold, and such a root counts as no solution. The
+//! Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6,
+//! D.4), each link differentiated in closed form below (`tangent_gradients`), so that a step
+//! costs one pass rather than three; where a link degenerates (a point on a surface, a zero
+//! length) it is taken by forward differences instead. The third matching equation of the
+//! paper, the radial one, holds identically because the computed H is always on V's surface. Convergence: residual below
 //! [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
-//! backtracked one lowers it (the rounding floor of an ill-conditioned root), at most
-//! [`MAX_ITERATIONS`] steps.
+//! backtracked one lowers it and the Newton step itself is as small (the rounding floor of an
+//! ill-conditioned root), at most [`MAX_ITERATIONS`] steps in all.
 //!
 //! Then the wrapping conditions (E.3), (E.4): U inactive → the single cylinder V from P to S;
 //! V inactive → the single cylinder U; that single cylinder inactive too → the straight line.
@@ -134,7 +136,9 @@ impl<'a> Problem<'a> {
 }
 
 /// The point of V's surface a step (dθ, dz) from `h`: turned about the axis by dθ and moved
-/// along it by dz.
+/// along it by dz. Not scaled back onto the surface: the rounding of a rotation moves it off by
+/// about an ulp, so a solve's few dozen steps leave it within 1e-14 of |R_V|, and the pass only
+/// maps it through (E.1) and compares it with the computed H.
 fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
     let turned = rotate(h.xy(), step.x);
     Vector3::new(turned.x, turned.y, h.z + step.y)
@@ -201,13 +205,17 @@ impl Problem<'_> {
     /// root across the fold of a swept angle (outside [0, 2π): a path that would wind back
     /// past its own tangent point) is no path over both cylinders, and counts as no solution.
     /// The start may lie across such a fold from the root, so a solve that converges there
-    /// starts once more from where it ended, with its angles read afresh in [0, 2π).
+    /// starts once more from where it ended, with its angles read afresh in [0, 2π), on what
+    /// is left of the [`MAX_ITERATIONS`] steps. Such a root's result says `converged: false`,
+    /// like any without a coupled path, also where a swept angle has just passed 0 (a cylinder
+    /// inactive by a hair), which a solve from a start on the other side of the fold reads as
+    /// inactive at nearly 2π and calls converged.
     fn solve(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
         let across = |p: &Pass| ![p.u.swept, p.v.swept].iter().all(|a| (0.0..TAU).contains(a));
-        let (mut pass, mut solve) = self.newton(start, scale);
+        let (mut pass, mut solve) = self.newton(start, scale, MAX_ITERATIONS);
         if let Some(end) = pass.as_ref().filter(|p| solve.converged && across(p)) {
             let first = solve.iterations;
-            (pass, solve) = self.newton(end.guess, scale);
+            (pass, solve) = self.newton(end.guess, scale, MAX_ITERATIONS - first);
             solve.iterations += first;
         }
         if pass.as_ref().is_some_and(across) {
@@ -217,12 +225,12 @@ impl Problem<'_> {
     }
 
     #[inline(always)]
-    fn newton(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
+    fn newton(&self, start: Vector3<f64>, scale: f64, max_steps: u32) -> (Option<Pass>, Solve) {
         let tol = TOLERANCE * scale;
         let Some(mut pass) = self.pass(start, None) else {
             return (None, Solve { iterations: 0, converged: false });
         };
-        for it in 1..=MAX_ITERATIONS {
+        for it in 1..=max_steps {
             if pass.residual.norm() <= tol {
                 return (Some(pass), Solve { iterations: it - 1, converged: true });
             }
@@ -241,9 +249,10 @@ impl Problem<'_> {
                 }
             }
             // At the rounding floor of an ill-conditioned root no step lowers the residual:
-            // converged when it is tiny (as for stagnation below), where the fixed-point step
-            // would throw the solve far away again.
-            if accepted.is_none() && pass.residual.norm() <= 1e3 * tol {
+            // converged when it is tiny and so is the step Newton asks for (H known to 1e3 of
+            // the tolerance), where the fixed-point step would throw the solve far away again.
+            let small = |dx: &Vector2<f64>| (dx.x * self.rv).hypot(dx.y) <= 1e3 * tol;
+            if accepted.is_none() && pass.residual.norm() <= 1e3 * tol && step.as_ref().is_some_and(small) {
                 return (Some(pass), Solve { iterations: it - 1, converged: true });
             }
             // The paper's fixed-point step: the computed H becomes the next guess.
@@ -262,7 +271,7 @@ impl Problem<'_> {
             }
         }
         let converged = pass.residual.norm() <= tol;
-        (Some(pass), Solve { iterations: MAX_ITERATIONS, converged })
+        (Some(pass), Solve { iterations: max_steps, converged })
     }
 
     /// The Newton step (dθ_H, dz_H).

@@ -49,7 +49,8 @@ impl Status {
 pub struct Solve {
     /// Iterations (double cylinder: Newton steps; capped cylinder: root-solver steps of (F.9)).
     pub iterations: u32,
-    /// Whether the solve met its tolerance.
+    /// Whether the solve met its tolerance (the double cylinder: its residual at 1e-13 of the
+    /// problem's size, or at its rounding floor within 1e3 of that).
     pub converged: bool,
 }
 

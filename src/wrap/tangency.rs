@@ -59,7 +59,8 @@ pub fn swept_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> f64 {
     }
     let a = cross.atan2(dot);
     if a < 0.0 {
-        a + std::f64::consts::TAU
+        // A turn a hair short of a whole one would round up to 2π itself.
+        (a + std::f64::consts::TAU).min(std::f64::consts::TAU.next_down())
     } else {
         a
     }

@@ -20,8 +20,8 @@
 //! D.4), each link differentiated in closed form below (`tangent_gradients`), so that a step
 //! costs one pass rather than three; where a link degenerates (a point on a surface, a zero
 //! length) it is taken by forward differences instead. The third matching equation of the
-//! paper, the radial one, holds identically because the computed H is always on V's surface. Convergence: residual below
-//! [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
+//! paper, the radial one, holds identically because the computed H is always on V's surface.
+//! Convergence: residual below [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
 //! backtracked one lowers it and the Newton step itself is as small (the rounding floor of an
 //! ill-conditioned root), at most [`MAX_ITERATIONS`] steps in all.
 //!
@@ -37,9 +37,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use super::cylinder::{
-    contacts_from_tangents, cylinder_contacts, segment_cuts_cylinder, wrap_cylinder, CylinderContacts,
-};
+use super::cylinder::{contacts_from_tangents, segment_cuts_cylinder, wrap_cylinder, CylinderContacts};
 use super::tangency::is_inside;
 use super::tangency::{rotate, swept_angle, tangent_from_start, tangent_to_end, turn_angle};
 use super::{Cylinder, Solve, Status, WrapResult};
@@ -74,7 +72,7 @@ impl Coupling {
     }
 }
 
-/// One pass of steps 2-3 of Appendix E from a guess of H = (θ_H, z_H) on V.
+/// One pass of steps 2-3 of Appendix E from a guess of H on V.
 struct Pass {
     /// The guess H on V (V frame) and its image h in the U frame (E.1).
     guess: Vector3<f64>,
@@ -145,6 +143,19 @@ fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
 }
 
 impl Problem<'_> {
+    /// The initial guess: H where the single cylinder V is met from where the single cylinder
+    /// U, from P towards S (`s_u`), leaves (its T mapped by (E.2)), else from P (`p_v`) itself;
+    /// with (D.1) from P on U and (D.2) to S on V the problem's own.
+    fn start(&self, s_u: &Vector3<f64>, p_v: &Vector3<f64>) -> Option<Vector3<f64>> {
+        let t_u = tangent_to_end(s_u.xy(), self.ru)?;
+        let exit = contacts_from_tangents(self.ru, &self.p_u, s_u, self.q_u, t_u, swept_angle(self.q_u, t_u, self.ru));
+        let meet = |from: &Vector3<f64>| {
+            let q = tangent_from_start(from.xy(), self.rv)?;
+            Some(contacts_from_tangents(self.rv, from, &self.s_v, q, self.t_v, swept_angle(q, self.t_v, self.rv)).q)
+        };
+        meet(&self.coupling.g_in_v(&exit.t)).or_else(|| meet(p_v))
+    }
+
     /// One pass from the guess `guess` on V. Each swept angle is read in [0, 2π), or, given the
     /// pass of the iterate this guess steps from (`near`), as that pass's angle plus the turn
     /// since: so the equations stay continuous where a swept angle crosses 0 ≡ 2π, and a root
@@ -318,18 +329,11 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
         return w;
     }
     let coupling = Coupling::new(u, v);
-    // P and S are outside both cylinders (above), so the problem exists.
-    let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
     let scale = ru.abs() + rv.abs() + p_u.xy().norm() + s_v.xy().norm() + coupling.v_in_u.norm();
-    // Initial guess: H where the single cylinder V is met from where the single cylinder U,
-    // from P towards S, leaves (its T mapped by (E.2)), else from P itself.
-    let from = cylinder_contacts(ru, &p_u, &s_u).map_or(p_v, |c| coupling.g_in_v(&c.t));
-    let start = match cylinder_contacts(rv, &from, &s_v).or_else(|| cylinder_contacts(rv, &p_v, &s_v)) {
-        Some(c) => c.q,
-        None => Vector3::new(rv.abs(), 0.0, 0.0),
-    };
-    let (pass, solve) = match &problem {
-        Some(problem) => problem.solve(start, scale),
+    // P and S are outside both cylinders (above), so the problem and its start exist.
+    let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
+    let (pass, solve) = match problem.as_ref().and_then(|pr| Some((pr, pr.start(&s_u, &p_v)?))) {
+        Some((problem, start)) => problem.solve(start, scale),
         None => (None, Solve { iterations: 0, converged: false }),
     };
 

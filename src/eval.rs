@@ -428,18 +428,15 @@ impl<'m> Evaluator<'m> {
                                     .into_par_iter()
                                     .flat_map_iter(|k| body_frames(model, &poses[k * n..(k + 1) * n]))
                                     .collect();
+                                // The full kernel runs only for moment arms: every pose's motions.
                                 let per_pose = model.bodies.len();
-                                let motions: Vec<_> = if self.moments.is_empty() {
-                                    Vec::new()
-                                } else {
-                                    (0..got)
-                                        .into_par_iter()
-                                        .map(|k| {
-                                            let f = &frames[k * per_pose..(k + 1) * per_pose];
-                                            coordinate_motions(model, &poses[k * n..(k + 1) * n], f)
-                                        })
-                                        .collect()
-                                };
+                                let motions: Vec<_> = (0..got)
+                                    .into_par_iter()
+                                    .map(|k| {
+                                        let f = &frames[k * per_pose..(k + 1) * per_pose];
+                                        coordinate_motions(model, &poses[k * n..(k + 1) * n], f)
+                                    })
+                                    .collect();
                                 r.start(&g.ctx, &frames, &motions)?
                             }
                         }
@@ -506,20 +503,19 @@ impl<'m> Evaluator<'m> {
         if out.n_poses != n_poses {
             return Err(wrong(out.n_poses));
         }
-        // The GPU lines' answers into the batch, poses in parallel (on a fast GPU this merge,
-        // not the kernel, bounds the whole run).
+        // The full kernel's answers with their moment arms (it runs only when moment arms are
+        // asked for: n_m ≥ 1) into the batch, poses in parallel (on a fast GPU this merge, not
+        // the kernel, bounds the whole run).
         let m = on_gpu.len();
         if m == 0 {
             return Ok(batch);
         }
-        let mut empty = vec![0.0; n_poses];
-        let arms_out: &mut [f64] = if n_m > 0 { &mut batch.moment_arms } else { &mut empty };
         let fallbacks: usize = batch
             .lengths
             .par_chunks_mut(n_lines)
             .zip(batch.status.par_chunks_mut(n_lines))
             .zip(batch.flags.par_chunks_mut(n_lines))
-            .zip(arms_out.par_chunks_mut((n_lines * n_m).max(1)))
+            .zip(batch.moment_arms.par_chunks_mut(n_lines * n_m))
             .enumerate()
             .map(|(k, (((lengths, status), flags), arms_out))| {
                 let mut redone = 0;
@@ -527,7 +523,7 @@ impl<'m> Evaluator<'m> {
                     let (length, word) = (out.lengths[k * m + j], out.status[k * m + j]);
                     // No NaN leaves unflagged: a non-finite GPU answer is re-evaluated on the CPU.
                     let arms = &out.moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
-                    let dst = if n_m > 0 { &mut arms_out[l * n_m..(l + 1) * n_m] } else { &mut [][..] };
+                    let dst = &mut arms_out[l * n_m..(l + 1) * n_m];
                     if length.is_finite() && arms.iter().all(|a| a.is_finite()) {
                         lengths[l] = length;
                         status[l] = (word & 0xff) as u8;

@@ -275,7 +275,7 @@ impl<'m> Evaluator<'m> {
                 // A software adapter runs the kernels on these same CPU cores, slower than the
                 // CPU path (BENCHMARKS.md): auto takes it only when MUSCLEWRAP_BACKEND asks.
                 Some(ctx)
-                    if ctx.adapter.device_type == "Cpu"
+                    if ctx.adapter.is_software()
                         && crate::gpu::BackendChoice::from_env()? == crate::gpu::BackendChoice::Auto =>
                 {
                     eprintln!(
@@ -377,9 +377,9 @@ impl<'m> Evaluator<'m> {
     pub fn chunk_poses(&self, wanted: usize) -> usize {
         let most = |g: &GpuPart| {
             let limit = g.runner.max_poses();
-            match g.ctx.adapter.device_type.as_str() {
-                "Cpu" => limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1)),
-                _ => limit,
+            match g.ctx.adapter.is_software() {
+                true => limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1)),
+                false => limit,
             }
         };
         self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)

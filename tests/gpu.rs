@@ -10,7 +10,7 @@ use musclewrap::gpu::layout::{
     GpuCase, GpuCaseOut, GpuFrame, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, GpuRigid, KIND_CYLINDER,
     KIND_SPHERE,
 };
-use musclewrap::gpu::{shaders, BackendChoice};
+use musclewrap::gpu::{shaders, BackendChoice, GpuContext};
 use musclewrap::wrap::{cylinder, sphere, tangency};
 use musclewrap::Status;
 use nalgebra::{Vector2, Vector3};
@@ -155,7 +155,7 @@ fn wgsl_structs_match_their_rust_twins() {
     }
     assert!(seen >= 9, "checked {seen} structs");
     // The lean kernel's marker of an end point given in its piece's frame.
-    let m = module(&shaders::lean());
+    let m = module(&shaders::lean(shaders::LeanPieces::Storage));
     let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("FIXED")).expect("FIXED");
     assert!(
         matches!(m.global_expressions[c.init], naga::Expression::Literal(naga::Literal::U32(v)) if v == musclewrap::gpu::lean::FIXED),
@@ -336,8 +336,8 @@ fn the_gl_backend_runs_a_kernel_too() {
 
 /// A model of seeded random lines over every kind the lean kernel takes: spheres and cylinders
 /// of either sign on three bodies (two hinges), straight lines, via points before and after
-/// the obstacle, and degenerate ones (an end point on the surface, P = S).
-fn lean_twin_model(seed: u64) -> String {
+/// the obstacle, and degenerate ones (an end point on the surface, P = S); `n` random lines.
+fn lean_twin_model(seed: u64, n: usize) -> String {
     let mut rng = rng(seed);
     let mut text = String::from(
         r#"[model]
@@ -387,7 +387,7 @@ frame = { origin = [0.1, -1.2, 0.0] }
         let v = point(rng, 1.5);
         format!("[{}, {}, {}]", v.x, v.y, v.z)
     };
-    for k in 0..240 {
+    for k in 0..n {
         let (o_body, i_body) = (bodies[rng.random_range(0..3)], bodies[rng.random_range(0..3)]);
         let obstacle = obstacles[k % 5 % 4];
         let path = match k % 5 {
@@ -436,16 +436,35 @@ path = [ { obstacle = "ball" } ]
 /// point lies within 1e-5 of the surface; flips counted and bounded; never a NaN.
 #[test]
 fn lean_kernel_matches_the_cpu_line_by_line() {
+    let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_line_by_line") else { return };
+    let pieces = lean_kernel_matches_the_cpu(&ctx, 240, "qb=-180:180:7.5");
+    if ctx.adapter.is_software() {
+        assert!(matches!(pieces, shaders::LeanPieces::Uniform(_)), "{pieces:?} on {}", ctx.adapter);
+    }
+}
+
+/// As [`lean_kernel_matches_the_cpu_line_by_line`], with more pieces than a uniform buffer holds:
+/// a software adapter's kernel then reads them from storage, as a hardware adapter's always does.
+#[test]
+fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
+    let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_with_its_pieces_in_storage") else { return };
+    let pieces = lean_kernel_matches_the_cpu(&ctx, 1500, "qb=-180:180:20");
+    assert_eq!(pieces, shaders::LeanPieces::Storage, "on {}", ctx.adapter);
+}
+
+/// Runs the lean twin model of `n` random lines over `qb` (and qc in 30° steps) on the GPU and
+/// holds every answer to the CPU's; returns where the kernel read its pieces from.
+fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str) -> shaders::LeanPieces {
     use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
     use musclewrap::model::file;
     use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
-    let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_line_by_line") else { return };
-    let m = file::from_str(&lean_twin_model(31), "lean twin").unwrap();
+    let m = file::from_str(&lean_twin_model(31, n), "lean twin").unwrap();
     let lines = m.lines();
+    let pieces = musclewrap::gpu::lean::LeanRunner::new(ctx, &m, &lines, 50).unwrap().piece_binding();
     let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, 50, &[]).unwrap();
     assert_eq!(ev.gpu_kernel(), Some("lean"));
     assert!(ev.on_gpu().iter().all(|&g| g), "every line has a closed form");
-    let axes = vec![parse_grid_arg(&m, "qb=-180:180:7.5").unwrap(), parse_grid_arg(&m, "qc=-90:90:30").unwrap()];
+    let axes = vec![parse_grid_arg(&m, qb).unwrap(), parse_grid_arg(&m, "qc=-90:90:30").unwrap()];
     let (mut lengths, mut status, mut flags, mut poses) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let n_poses = ev
         .run(&mut PoseSource::Grid(Grid::new(&m, axes)), 50, |c| {
@@ -516,4 +535,5 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
     assert!(wrapped * 10 > lengths.len(), "a good share wraps: {wrapped}");
     assert!(inside > 0 && cutting > 0, "every status and the flag occur");
     assert!(flips * 500 < lengths.len(), "{flips} flips");
+    pieces
 }

@@ -10,7 +10,8 @@ use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::layout::{vec4, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
-use super::{shaders, GpuContext, InFlight};
+use super::shaders::{self, LeanPieces};
+use super::{GpuContext, InFlight};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::kinematics::body_frames;
@@ -194,6 +195,7 @@ pub struct LeanRunner {
     /// The frame tables of the chunk being started, kept between chunks.
     table: Vec<GpuRigid>,
     max_poses: usize,
+    piece_binding: LeanPieces,
 }
 
 impl LeanRunner {
@@ -220,13 +222,23 @@ impl LeanRunner {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         };
-        // Storage bindings may not be empty.
+        // Bindings may not be empty.
         let no_piece = [GpuPiece::default()];
-        let pieces_buf = storage(
-            "lean pieces",
-            bytemuck::cast_slice(if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] }),
-        );
-        let pipeline = ctx.pipeline(&shaders::lean(), "evaluate_lean")?;
+        let pieces = if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] };
+        let in_uniform = ctx.adapter.is_software()
+            && std::mem::size_of_val(pieces) as u64 <= ctx.limits.max_uniform_buffer_binding_size;
+        let (pieces_buf, piece_binding) = match in_uniform {
+            true => (
+                ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("lean pieces"),
+                    contents: bytemuck::cast_slice(pieces),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                }),
+                LeanPieces::Uniform(pieces.len()),
+            ),
+            false => (storage("lean pieces", bytemuck::cast_slice(pieces)), LeanPieces::Storage),
+        };
+        let pipeline = ctx.pipeline(&shaders::lean(piece_binding), "evaluate_lean")?;
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -267,7 +279,7 @@ impl LeanRunner {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("setting up the lean kernel's buffers: {e}")));
         }
-        Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses })
+        Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses, piece_binding })
     }
 
     /// The most poses one chunk takes.
@@ -278,6 +290,12 @@ impl LeanRunner {
     /// Frames in each pose's table.
     pub fn frames_per_pose(&self) -> usize {
         self.plan.frames_per_pose()
+    }
+
+    /// Where the kernel reads its pieces from: a uniform buffer on a software adapter when they
+    /// fit one, else a storage buffer ([`LeanPieces`]).
+    pub fn piece_binding(&self) -> LeanPieces {
+        self.piece_binding
     }
 
     /// (x, y) workgroups for `n_poses`, and the parameters of that dispatch.

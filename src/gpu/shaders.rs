@@ -41,12 +41,47 @@ pub fn batch() -> Kernel {
     Kernel { name: "batch", source: assemble(BATCH), entry_points: &["evaluate"] }
 }
 
-/// The lean batch kernel (lengths and status only): the shared types and its own file.
-pub fn lean() -> Kernel {
-    Kernel { name: "lean", source: [COMMON, LEAN].join("\n"), entry_points: &["evaluate_lean"] }
+/// How shaders/lean.wgsl declares its pieces: a storage array of any length.
+const LEAN_PIECES_IN_STORAGE: &str = "@group(0) @binding(1) var<storage, read> pieces: array<Piece>;";
+
+/// Where the lean kernel reads its pieces from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LeanPieces {
+    /// A storage buffer (the declaration in shaders/lean.wgsl).
+    Storage,
+    /// A uniform buffer of exactly this many pieces. On llvmpipe a storage load is a loop over
+    /// the lanes with a branch per lane and per component, where a uniform load at per-lane
+    /// addresses is one gather: the lean kernel runs about a quarter faster there with its
+    /// pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a different
+    /// address by each lane can be serialised, so there the pieces stay in storage.
+    Uniform(usize),
+}
+
+/// The lean batch kernel (lengths and status only): the shared types and its own file, with
+/// its pieces read from `pieces`.
+pub fn lean(pieces: LeanPieces) -> Kernel {
+    let mut source = [COMMON, LEAN].join("\n");
+    if let LeanPieces::Uniform(n) = pieces {
+        let uniform = format!("@group(0) @binding(1) var<uniform> pieces: array<Piece, {}>;", n.max(1));
+        source = source.replacen(LEAN_PIECES_IN_STORAGE, &uniform, 1);
+    }
+    Kernel { name: "lean", source, entry_points: &["evaluate_lean"] }
 }
 
 /// Every kernel, for the tests that compile and reflect them all.
 pub fn all() -> Vec<Kernel> {
-    vec![cases(), batch(), lean()]
+    vec![cases(), batch(), lean(LeanPieces::Storage), lean(LeanPieces::Uniform(3))]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_uniform_lean_kernel_declares_its_pieces_uniform() {
+        let uniform = lean(LeanPieces::Uniform(5)).source;
+        assert!(uniform.contains("var<uniform> pieces: array<Piece, 5>;"));
+        assert!(!uniform.contains(LEAN_PIECES_IN_STORAGE));
+        assert!(lean(LeanPieces::Storage).source.contains(LEAN_PIECES_IN_STORAGE));
+    }
 }

@@ -1,7 +1,8 @@
 //! `musclewrap bench`: the same work on each path in turn, in one process, several repetitions,
 //! medians: the CPU path (the lean path for lines over one sphere or cylinder, the f64 reference
-//! for the rest) on one thread and on all threads, and the GPU batch path (end to end: body frames
-//! computed on the CPU, uploaded, lengths read back). Workloads: lines of one kind
+//! for the rest) on one thread and on all threads, the GPU batch path (end to end: body frames
+//! computed on the CPU, uploaded, lengths read back), and, for the workloads whose lines all have
+//! the lean GPU kernel, that kernel alone on data already uploaded. Workloads: lines of one kind
 //! each (straight, sphere, cylinder, double cylinder, capped cylinder) on a synthetic hinge, a
 //! model's lines that have a GPU kernel, and a sweep of the whole model (the K2 shoulder by
 //! default).
@@ -21,11 +22,11 @@ use crate::poses::{Grid, PoseSource};
 pub struct Row {
     /// Workload name.
     pub workload: String,
-    /// `cpu-1-thread`, `cpu-N-threads` or `gpu`.
+    /// `cpu-1-thread`, `cpu-N-threads`, `gpu` (end to end) or `gpu-kernel-only` (one dispatch).
     pub path: String,
-    /// Evaluations per repetition.
+    /// Evaluations per repetition (`gpu-kernel-only`: per dispatch).
     pub evals: usize,
-    /// Median wall time of one repetition, seconds.
+    /// Median wall time of one repetition (`gpu-kernel-only`: of one dispatch), seconds.
     pub median_seconds: f64,
     /// Every repetition's time, seconds.
     pub seconds: Vec<f64>,
@@ -145,6 +146,30 @@ fn time_path(
     }
 }
 
+/// Times the lean GPU kernel alone (`shaders/lean.wgsl`: lengths and status, no transfer) over
+/// the workload's poses, as many as one dispatch takes: uploaded once, then `reps` timings of 10
+/// dispatches each after one warm-up. Returns the evaluations a dispatch makes and each
+/// timing's seconds per dispatch; `None` when a line has no lean kernel.
+fn time_kernel(
+    ctx: &crate::gpu::GpuContext,
+    model: &Model,
+    lines: &[Line],
+    evals: usize,
+    reps: usize,
+) -> Result<Option<(usize, Vec<f64>)>> {
+    if lines.is_empty() || lines.iter().any(|l| l.closed_form(model).is_none()) {
+        return Ok(None);
+    }
+    let grid = workload_grid(model, lines, evals);
+    let wanted = grid.axes().iter().map(|a| a.len()).product();
+    let mut runner = crate::gpu::lean::LeanRunner::new(ctx, model, lines, wanted)?;
+    let mut poses = Vec::new();
+    let n_poses = PoseSource::Grid(grid).next_chunk(model.coordinates.len(), runner.max_poses(), &mut poses)?;
+    runner.time_dispatch(ctx, model, &poses, n_poses, 1)?;
+    let seconds = (0..reps).map(|_| runner.time_dispatch(ctx, model, &poses, n_poses, 10)).collect::<Result<_>>()?;
+    Ok(Some((n_poses * lines.len(), seconds)))
+}
+
 /// The poses a workload runs over: `evals / lines` poses spanning the model's first swept
 /// coordinate (its `[sweep]`, or its first coordinate over its range).
 fn workload_grid(model: &Model, lines: &[Line], evals: usize) -> Grid {
@@ -158,6 +183,10 @@ fn workload_grid(model: &Model, lines: &[Line], evals: usize) -> Grid {
 /// The iteration counts of every iterative obstacle set among `lines` over the workload's poses,
 /// one entry per kind of set, from the f64 reference (untimed).
 fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize) -> Vec<Iterations> {
+    // Lines with a closed form solve nothing.
+    if lines.iter().all(|l| l.closed_form(model).is_some()) {
+        return Vec::new();
+    }
     let grid = workload_grid(model, lines, evals);
     let mut q = model.default_pose();
     let mut found: Vec<Iterations> = Vec::new();
@@ -208,17 +237,31 @@ pub fn peak_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Runs every workload on every path. `evals` per repetition (the iterative sets and the whole
-/// model take a tenth: they are 10-1000 times slower per evaluation); `model` is the whole-model
-/// workload.
-pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: impl FnMut(&Row)) -> Result<Report> {
+/// The workloads by the names `--workloads` takes, in the order they run.
+pub const WORKLOADS: [&str; 7] =
+    ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder", "kernel_lines", "sweep"];
+
+/// Runs the workloads named in `only` ([`WORKLOADS`]; all when empty) on every path. `evals`
+/// per repetition (the iterative sets and the whole model take a tenth: they are 10-1000 times
+/// slower per evaluation); `model` is the whole-model workload.
+pub fn run(
+    evals: usize,
+    reps: usize,
+    model: &Model,
+    model_name: &str,
+    only: &[String],
+    mut log: impl FnMut(&Row),
+) -> Result<Report> {
+    if let Some(bad) = only.iter().find(|w| !WORKLOADS.contains(&w.as_str())) {
+        return Err(Error::invalid("workloads", bad, format!("expected some of {}", WORKLOADS.join(", "))));
+    }
+    let wanted = |w: &str| only.is_empty() || only.iter().any(|o| o == w);
     let threads = rayon::current_num_threads();
     let gpu = crate::gpu::GpuContext::from_env()?;
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
-    drop(gpu);
     let (mut rows, mut iterations) = (Vec::new(), Vec::new());
     let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
-    for kind in ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"] {
+    for kind in WORKLOADS[..5].iter().copied().filter(|w| wanted(w)) {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
         let m = synthetic_model(kind, 64)?;
         let lines = m.lines();
@@ -229,8 +272,12 @@ pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: 
     // ellipsoid each (about 0.4 ms), so it takes a tenth of the evaluations.
     let kernel_lines: Vec<Line> =
         model.lines().into_iter().filter(|l| crate::gpu::batch::gpu_line(model, l).is_some()).collect();
-    workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
-    workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
+    if wanted("kernel_lines") {
+        workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
+    }
+    if wanted("sweep") {
+        workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
+    }
     for (name, m, lines, n) in &workloads {
         let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
             ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
@@ -246,6 +293,20 @@ pub fn run(evals: usize, reps: usize, model: &Model, model_name: &str, mut log: 
                 workload: name.clone(),
                 path,
                 evals: (n / lines).max(1) * lines,
+                median_seconds: median(&seconds),
+                seconds,
+            };
+            log(&row);
+            rows.push(row);
+        }
+        if let Some((evals, seconds)) = match &gpu {
+            Some(ctx) => time_kernel(ctx, m, lines, *n, reps)?,
+            None => None,
+        } {
+            let row = Row {
+                workload: name.clone(),
+                path: "gpu-kernel-only".into(),
+                evals,
                 median_seconds: median(&seconds),
                 seconds,
             };

@@ -58,6 +58,11 @@ enum Command {
         /// Timed repetitions per path (after one warm-up).
         #[arg(long, default_value_t = 5)]
         reps: usize,
+        /// Only these workloads, comma-separated: straight, sphere, cylinder, double_cylinder,
+        /// capped_cylinder, kernel_lines (the model's lines that have a GPU kernel), sweep (the
+        /// whole model); all when absent.
+        #[arg(long, value_delimiter = ',')]
+        workloads: Vec<String>,
     },
     /// Fit a plane, sphere, ellipsoid, cylinder or polynomial line to digitised points (van der
     /// Helm, Appendices A-E); prints the parameters, the mean residual and a TOML snippet.
@@ -154,7 +159,7 @@ fn main() -> ExitCode {
         Command::Eval { file, device } => eval(&file, device),
         Command::Sweep(args) => sweep(args),
         Command::Inspect { model, set } => inspect(&model, &set),
-        Command::Bench { evals, model, out, reps } => bench(evals, &model, &out, reps),
+        Command::Bench { evals, model, out, reps, workloads } => bench(evals, &model, &out, reps, &workloads),
         Command::Fit { form, points, order, fix_mx0 } => fit(form, &points, order, fix_mx0),
         Command::Info => info(),
     };
@@ -315,18 +320,26 @@ fn inspect(model: &str, set: &[String]) -> musclewrap::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench(evals: usize, model: &str, out: &std::path::Path, reps: usize) -> musclewrap::Result<ExitCode> {
+fn bench(
+    evals: usize,
+    model: &str,
+    out: &std::path::Path,
+    reps: usize,
+    workloads: &[String],
+) -> musclewrap::Result<ExitCode> {
     let (m, _) = load_model(model)?;
     musclewrap::sweep::check_writable(out)?;
     let name = std::path::Path::new(model).file_stem().map_or(model.to_string(), |s| s.to_string_lossy().to_string());
-    let report = musclewrap::bench::run(evals, reps.max(1), &m, &name, |r| {
+    let report = musclewrap::bench::run(evals, reps.max(1), &m, &name, workloads, |r| {
         eprintln!("musclewrap: {} on {}: {:.1} ns/eval", r.workload, r.path, r.ns_per_eval());
     })?;
     println!("adapter: {}", report.adapter.as_deref().unwrap_or("none (GPU rows omitted)"));
     println!("cpu threads: {}", rayon::current_num_threads());
     print!("{}", musclewrap::bench::table(&report.rows));
-    println!("\nroot solves (f64 reference, same poses):");
-    print!("{}", musclewrap::bench::iterations_table(&report.iterations));
+    if !report.iterations.is_empty() {
+        println!("\nroot solves (f64 reference, same poses):");
+        print!("{}", musclewrap::bench::iterations_table(&report.iterations));
+    }
     if let Some(p) = musclewrap::bench::peak_memory() {
         println!("peak memory: {:.1} MiB", p as f64 / 1048576.0);
     }

@@ -1,5 +1,6 @@
-//! `musclewrap bench` end to end on a small run: every workload on every path with a finite
-//! time, and the root solves' iteration counts in `bench.json`.
+//! `musclewrap bench` end to end on a small run: every workload on every path (the lean kernel
+//! alone where all of a workload's lines have it) with a finite time, and the root solves'
+//! iteration counts in `bench.json`; `--workloads` picks some of them.
 
 use std::process::Command;
 
@@ -18,20 +19,34 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     let gpu = json["adapter"].is_string();
     assert!(gpu || !musclewrap::gpu::gpu_required(), "a GPU is required here but bench found none");
     let rows = json["rows"].as_array().unwrap();
+    // Each workload and whether all its lines have the lean GPU kernel (then it is timed alone too).
     let workloads = [
-        "straight",
-        "sphere",
-        "cylinder",
-        "double_cylinder",
-        "capped_cylinder",
-        "k2_shoulder kernel lines",
-        "k2_shoulder sweep",
+        ("straight", true),
+        ("sphere", true),
+        ("cylinder", true),
+        ("double_cylinder", false),
+        ("capped_cylinder", false),
+        ("k2_shoulder kernel lines", true),
+        ("k2_shoulder sweep", false),
     ];
-    for w in workloads {
-        let paths: Vec<&str> =
-            rows.iter().filter(|r| r["workload"] == w).map(|r| r["path"].as_str().unwrap()).collect();
-        assert_eq!(paths.len(), if gpu { 3 } else { 2 }, "{w}: {paths:?}");
-        assert_eq!(paths[0], "cpu-1-thread", "{w}");
+    for (w, kernel) in workloads {
+        // The all-threads path is named by this machine's thread count.
+        let paths: Vec<&str> = rows
+            .iter()
+            .filter(|r| r["workload"] == w)
+            .map(|r| match r["path"].as_str().unwrap() {
+                p if p.starts_with("cpu-") && p != "cpu-1-thread" => "cpu-all-threads",
+                p => p,
+            })
+            .collect();
+        let mut expected = vec!["cpu-1-thread", "cpu-all-threads"];
+        if gpu {
+            expected.push("gpu");
+            if kernel {
+                expected.push("gpu-kernel-only");
+            }
+        }
+        assert_eq!(paths, expected, "{w}");
     }
     for r in rows {
         let ns = r["ns_per_eval"].as_f64().unwrap();
@@ -60,5 +75,31 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     }
     // The double cylinder's Newton solve takes steps on most of the hinge's poses.
     assert!(find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap() >= 1.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_runs_only_the_workloads_asked_for_and_names_a_wrong_one() {
+    let dir = std::env::temp_dir().join(format!("musclewrap-bench-only-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bench = |workloads: &str| {
+        Command::new(env!("CARGO_BIN_EXE_musclewrap"))
+            .args(["bench", "--evals", "2000", "--reps", "1", "--workloads", workloads, "--out", dir.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let out = bench("sphere,sweep");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
+    let mut workloads: Vec<&str> =
+        json["rows"].as_array().unwrap().iter().map(|r| r["workload"].as_str().unwrap()).collect();
+    workloads.dedup();
+    assert_eq!(workloads, ["sphere", "k2_shoulder sweep"]);
+    let out = bench("cylinder,elbow");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("workloads") && err.contains("elbow") && err.contains("double_cylinder"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

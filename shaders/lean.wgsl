@@ -5,7 +5,8 @@
 // GpuRigid, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
 //
 // A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
-// between two end points fixed on bodies. Per pose the host uploads a table of rigid
+// between two end points fixed on bodies (a straight segment with both ends on one body has the
+// same length at every pose: the host adds it, and it is no piece here). Per pose the host uploads a table of rigid
 // transforms: every frame a piece needs its end points in (the obstacle's frame for a wrap,
 // P's body frame for a straight segment, whose length does not depend on the frame). One
 // invocation per (pose, piece), with no loop, and the closed form of both obstacle sets computed

@@ -452,6 +452,53 @@ fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
     assert_eq!(pieces, shaders::LeanPieces::Storage, "on {}", ctx.adapter);
 }
 
+/// Lines whose every segment lies on one body leave the lean kernel no piece: their lengths,
+/// the same at every pose, come from the host, straight and unflagged, on the GPU path too.
+#[test]
+fn lines_fixed_on_one_body_need_no_kernel_piece() {
+    use musclewrap::eval::{DeviceChoice, Evaluator};
+    use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
+    let Some(_ctx) = gpu_or_skip("lines_fixed_on_one_body_need_no_kernel_piece") else { return };
+    let text = r#"[model]
+name = "fixed"
+units = "m"
+[[body]]
+name = "a"
+[[body]]
+name = "b"
+parent = "a"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q", default = 0.0, min = -90.0, max = 90.0 } ]
+[[muscle]]
+name = "short"
+origin = { body = "b", point = [1.0, 0.0, 0.0] }
+insertion = { body = "b", point = [1.0, 3.0, 4.0] }
+[[muscle]]
+name = "bent"
+origin = { body = "a", point = [0.0, 1.0, 0.0] }
+insertion = { body = "a", point = [0.0, 1.0, 2.0] }
+path = [ { via = [1.0, 1.0, 1.0], body = "a" } ]
+"#;
+    let m = musclewrap::model::file::from_str(text, "fixed").unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Gpu, 16, &[]).unwrap();
+    assert_eq!(ev.gpu_kernel(), Some("lean"));
+    let (mut lengths, mut status, mut flags) = (Vec::new(), Vec::new(), Vec::new());
+    let n = ev
+        .run(&mut PoseSource::Grid(Grid::new(&m, vec![parse_grid_arg(&m, "q=-90:90:10").unwrap()])), 16, |c| {
+            lengths.extend_from_slice(&c.batch.lengths);
+            status.extend_from_slice(&c.batch.status);
+            flags.extend_from_slice(&c.batch.flags);
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(n, 19);
+    let bent = 2.0 * 2f64.sqrt();
+    for k in 0..n {
+        assert_eq!([lengths[2 * k], lengths[2 * k + 1]], [5.0, bent], "pose {k}");
+    }
+    assert!(status.iter().chain(&flags).all(|&s| s == 0));
+}
+
 /// Runs the lean twin model of `n` random lines over `qb` (and qc in 30° steps) on the GPU and
 /// holds every answer to the CPU's; returns where the kernel read its pieces from.
 fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str) -> shaders::LeanPieces {

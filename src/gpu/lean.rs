@@ -3,7 +3,7 @@
 //! segment, or a wrap over one sphere or cylinder); per chunk of poses the host uploads one
 //! table of rigid transforms per pose (every frame a piece needs its end points in, from the
 //! body frames), reads back one length and one status word per (pose, piece) and sums each
-//! line's pieces in f64. Two sets of buffers are in flight, as for the full kernel
+//! line's pieces in f64, with its straight segments fixed on one body, measured once. Two sets of buffers are in flight, as for the full kernel
 //! ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms are wanted.
 
 use rayon::prelude::*;
@@ -31,6 +31,9 @@ pub const FIXED: u32 = u32::MAX;
 pub struct LeanLines {
     /// The pieces of each line.
     lines: Vec<std::ops::Range<usize>>,
+    /// Each line's length between points fixed on one body, the same at every pose: its
+    /// straight segments with both ends on one body, measured here once and not in the kernel.
+    fixed: Vec<f64>,
     pieces: Vec<GpuPiece>,
     /// Frames fixed on bodies that the table is built from, each placed once per pose.
     placed: Vec<Placed>,
@@ -49,10 +52,14 @@ impl LeanLines {
                     line.index_in_muscle, line.muscle
                 ))
             })?;
-            let first = plan.pieces.len();
+            let (first, mut fixed) = (plan.pieces.len(), 0.0);
             for (k, pair) in form.points.windows(2).enumerate() {
                 let ((body_p, p), (body_s, s)) = (pair[0], pair[1]);
                 let wrap = form.wrap.filter(|&(after, _)| after == k).map(|(_, o)| &model.obstacles[o]);
+                if wrap.is_none() && body_p == body_s {
+                    fixed += (s - p).norm();
+                    continue;
+                }
                 // A wrap in its obstacle's frame; a straight segment in P's body frame.
                 let (kind, radius, y) = match wrap {
                     None => (KIND_NONE, 0.0, (body_p, Frame::IDENTITY)),
@@ -74,6 +81,7 @@ impl LeanLines {
                 plan.pieces.push(GpuPiece { kind, radius: radius as f32, frame_p, frame_s, p: vec4(&p), s: vec4(&s) });
             }
             plan.lines.push(first..plan.pieces.len());
+            plan.fixed.push(fixed);
         }
         Ok(plan)
     }
@@ -114,8 +122,8 @@ impl LeanLines {
         }
     }
 
-    /// Per (pose, line): the sum of its pieces' lengths (f64), their highest status and the
-    /// union of their flags, from the kernel's answers per (pose, piece), written straight into
+    /// Per (pose, line): its fixed length plus the sum of its pieces' lengths (f64), their
+    /// highest status and the union of their flags, from the kernel's answers per (pose, piece), written straight into
     /// `out`. Returns the (pose, column) of every line whose sum is not finite (its status and
     /// flags are left unwritten there).
     fn write_lines(&self, lengths: &[f32], words: &[u32], out: LineOutputs<'_>) -> Vec<(usize, usize)> {
@@ -133,8 +141,8 @@ impl LeanLines {
             .map(|(k, ((length, status), flags))| {
                 let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
                 let mut not_finite = Vec::new();
-                for (range, &c) in self.lines.iter().zip(columns) {
-                    length[c] = l[range.clone()].iter().map(|&x| x as f64).sum();
+                for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(columns) {
+                    length[c] = fixed + l[range.clone()].iter().map(|&x| x as f64).sum::<f64>();
                     let word =
                         w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
                     if length[c].is_finite() {
@@ -393,7 +401,8 @@ impl LeanRunner {
             ctx.with_mapped(&[(&slot.read_length, bytes), (&slot.read_status, bytes)], Some(index), |data| {
                 // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
                 match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
-                    _ if bytes == 0 => Ok(Vec::new()),
+                    // No piece for the kernel: every line is fixed on one body.
+                    _ if bytes == 0 => Ok(plan.write_lines(&[], &[], out)),
                     (Ok(lengths), Ok(words)) => Ok(plan.write_lines(lengths, words, out)),
                     _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
                 }

@@ -287,9 +287,11 @@ enum Kind {
 struct LeanLine {
     /// Index into the evaluated lines.
     line: usize,
-    /// (body, point in the body's frame), origin first; kept only when the line has straight
-    /// pieces (via points, or no obstacle).
-    points: Vec<(usize, Vector3<f64>)>,
+    /// The straight pieces between points on two bodies: each end as (body, point in the
+    /// body's frame).
+    segments: Vec<[(usize, Vector3<f64>); 2]>,
+    /// The length of the straight pieces with both ends on one body, the same at every pose.
+    fixed: f64,
     /// The wrap between points `after` and `after + 1`: its kind and its entry in the
     /// [`Endpoints`] of that kind.
     wrap: Option<(usize, Kind, usize)>,
@@ -363,9 +365,16 @@ impl LeanPlan {
                 let ps = index_of(&mut plan.pairs, (points[after + 1].0, oi));
                 (after, kind, [pp, ps], points[after].1, points[after + 1].1, radius)
             });
-            let keep = if points.len() > 2 || wrap.is_none() { points } else { Vec::new() };
+            let (mut segments, mut fixed) = (Vec::new(), 0.0);
+            for (j, pair) in points.windows(2).enumerate() {
+                match (wrap.is_some_and(|w| w.0 == j), pair[0].0 == pair[1].0) {
+                    (true, _) => {}
+                    (false, true) => fixed += (pair[1].1 - pair[0].1).norm(),
+                    (false, false) => segments.push([pair[0], pair[1]]),
+                }
+            }
             wraps.push(wrap);
-            plan.lines.push(LeanLine { line: l, points: keep, wrap: None });
+            plan.lines.push(LeanLine { line: l, segments, fixed, wrap: None });
         }
         // Entries group by group, groups in order of first appearance.
         let mut keys: Vec<(Kind, [usize; 2])> = Vec::new();
@@ -434,14 +443,10 @@ impl LeanPlan {
                     (out.length[entry], out.code[entry])
                 }
             };
-            // The straight pieces, in the root frame.
-            let mut previous = Vector3::zeros();
-            for (j, (b, p)) in ll.points.iter().enumerate() {
-                let x = frames[*b].to_parent(p);
-                if j > 0 && ll.wrap.is_none_or(|(after, ..)| after + 1 != j) {
-                    length += (x - previous).norm();
-                }
-                previous = x;
+            // The straight pieces, those between two bodies in the root frame.
+            length += ll.fixed;
+            for [(b, p), (c, s)] in &ll.segments {
+                length += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
             }
             let status = match code & 3 {
                 2 => Status::Inside,

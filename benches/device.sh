@@ -10,7 +10,7 @@
 #   mkdir -p .gl && (cd .gl && apt-get download libvulkan1)   # the Vulkan loader, in case
 #   for d in /.device/ /.gl/; do grep -qx "$d" .git/info/exclude || echo "$d" >> .git/info/exclude; done
 # Then one call: command "bash benches/device.sh", carry [".device", ".gl"], timeout_s 420.
-# Everything lands in $OUT: log, e6/bench.json, e8/bench.json.
+# Everything lands in $OUT: log, e6/bench.json (the SMALL run), e8/bench.json (the LARGE one).
 #
 # SMALL and LARGE change the two sizes; ALLOW_SOFTWARE=1 lets it run on a software adapter
 # (to try the script on a machine without a GPU).
@@ -27,8 +27,9 @@ if ! ldconfig -p | grep 'libvulkan\.so\.1' >/dev/null && compgen -G '.gl/*.deb' 
     ldconfig
 fi
 icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-if [ -z "${VK_DRIVER_FILES:-}" ] && [ -f "$icd" ]; then
-    export VK_DRIVER_FILES=$icd
+if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ] && [ -f "$icd" ]; then
+    # The first for loaders since 1.3.234, the second for older ones.
+    export VK_DRIVER_FILES=$icd VK_ICD_FILENAMES=$icd
 fi
 
 {
@@ -37,7 +38,7 @@ fi
     "$bin" info
     adapter=$("$bin" info 2>/dev/null | sed -n 's/^chosen: //p')
     case "$adapter" in
-        "" | *", Cpu)"*)
+        "" | none* | *", Cpu)"*)
             if [ "${ALLOW_SOFTWARE:-0}" != 1 ]; then
                 echo "no hardware adapter (chosen: '${adapter:-none}'): nothing measured" >&2
                 exit 1
@@ -47,5 +48,5 @@ fi
     echo "== every workload, $small evaluations"
     "$bin" bench --evals "$small" --reps 5 --out "$out/e6"
     echo "== the workloads with a GPU kernel, $large evaluations"
-    "$bin" bench --evals "$large" --reps 5 --workloads straight,sphere,cylinder,kernel_lines --out "$out/e8"
+    "$bin" bench --evals "$large" --reps 3 --workloads straight,sphere,cylinder,kernel_lines --out "$out/e8"
 } 2>&1 | tee "$out/log"

@@ -6,16 +6,16 @@
 //
 // A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
 // between two end points fixed on bodies (a straight segment with both ends on one body has the
-// same length at every pose: the host adds it, and it is no piece here). Per pose the host uploads a table of rigid
-// transforms: every frame a piece needs its end points in (the obstacle's frame for a wrap,
-// P's body frame for a straight segment, whose length does not depend on the frame). One
-// invocation per (pose, piece), with no loop, and the closed form of both obstacle sets computed
-// as one with no branch: on a software adapter (lavapipe) the lanes of a SIMD batch run every
-// branch that any of them takes, and every storage load is per lane, about 0.6 ns a float
-// there. So a piece loads itself and at most two frames of 7 floats; an end point on the
-// piece's own body (FIXED) loads none, behind the kernel's only two branches. On a software
-// adapter the host swaps the pieces' declaration below for a uniform array of them
-// (src/gpu/shaders.rs, LeanPieces), which llvmpipe loads by one gather a field.
+// same length at every pose: the host adds it, and it is no piece here). Per pose the host
+// uploads a table of rigid transforms: every frame a piece needs its end points in (the
+// obstacle's frame for a wrap, P's body frame for a straight segment, whose length does not
+// depend on the frame). One invocation per (pose, piece), with no loop, and the closed form of
+// both obstacle sets computed as one with no branch: on a software adapter (lavapipe) the
+// lanes of a SIMD batch run every branch that any of them takes, and every storage load is per
+// lane, about 0.6 ns a float there. So a piece loads itself and at most two frames of 7
+// floats; an end point on the piece's own body (FIXED) loads none, behind the kernel's only two
+// branches. On a software adapter the host swaps the pieces' declaration below for a uniform
+// array of them (src/gpu/shaders.rs, LeanPieces), which llvmpipe loads by one gather a field.
 //
 // f32 limits: products of four coordinates (ρ_P² ρ_S²) must stay finite, so coordinates up to
 // about 1e9 model units; a non-finite length is re-evaluated on the CPU by the host.

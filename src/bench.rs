@@ -147,9 +147,10 @@ fn time_path(
 }
 
 /// Times the lean GPU kernel alone (`shaders/lean.wgsl`: lengths and status, no transfer) over
-/// the workload's poses, as many as one dispatch takes: uploaded once, then `reps` timings of 10
-/// dispatches each after one warm-up. Returns the evaluations a dispatch makes and each
-/// timing's seconds per dispatch; `None` when a line has no lean kernel.
+/// the workload's poses, as many as one dispatch takes: one warm-up, then `reps` timings, each
+/// of which uploads the poses' frame tables and reads the answers back once, untimed, and then
+/// times 10 dispatches on them. Returns the evaluations a dispatch makes and each timing's
+/// seconds per dispatch; `None` when a line has no lean kernel.
 fn time_kernel(
     ctx: &crate::gpu::GpuContext,
     model: &Model,
@@ -237,9 +238,13 @@ pub fn peak_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// The workloads by the names `--workloads` takes, in the order they run.
+/// The synthetic workloads ([`synthetic_model`]), in the order they run.
+const SYNTHETIC: [&str; 5] = ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"];
+
+/// The workloads by the names `--workloads` takes, in the order they run: the synthetic ones,
+/// then the model's lines that have a GPU kernel and its whole sweep.
 pub const WORKLOADS: [&str; 7] =
-    ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder", "kernel_lines", "sweep"];
+    [SYNTHETIC[0], SYNTHETIC[1], SYNTHETIC[2], SYNTHETIC[3], SYNTHETIC[4], "kernel_lines", "sweep"];
 
 /// Runs the workloads named in `only` ([`WORKLOADS`]; all when empty) on every path. `evals`
 /// per repetition (the iterative sets and the whole model take a tenth: they are 10-1000 times
@@ -261,7 +266,7 @@ pub fn run(
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
     let (mut rows, mut iterations) = (Vec::new(), Vec::new());
     let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
-    for kind in WORKLOADS[..5].iter().copied().filter(|w| wanted(w)) {
+    for kind in SYNTHETIC.into_iter().filter(|w| wanted(w)) {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
         let m = synthetic_model(kind, 64)?;
         let lines = m.lines();
@@ -299,10 +304,16 @@ pub fn run(
             log(&row);
             rows.push(row);
         }
-        if let Some((evals, seconds)) = match &gpu {
-            Some(ctx) => time_kernel(ctx, m, lines, *n, reps)?,
+        // A kernel-only row that fails (say, a buffer the device cannot hold at this size) is
+        // reported and left out: the rows measured so far still make the table.
+        let kernel = match &gpu {
+            Some(ctx) => time_kernel(ctx, m, lines, *n, reps).unwrap_or_else(|e| {
+                eprintln!("musclewrap: {name} on gpu-kernel-only: not measured: {e}");
+                None
+            }),
             None => None,
-        } {
+        };
+        if let Some((evals, seconds)) = kernel {
             let row = Row {
                 workload: name.clone(),
                 path: "gpu-kernel-only".into(),

@@ -377,9 +377,10 @@ impl<'m> Evaluator<'m> {
     pub fn chunk_poses(&self, wanted: usize) -> usize {
         let most = |g: &GpuPart| {
             let limit = g.runner.max_poses();
-            match g.ctx.adapter.is_software() {
-                true => limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1)),
-                false => limit,
+            if g.ctx.adapter.is_software() {
+                limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1))
+            } else {
+                limit
             }
         };
         self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)

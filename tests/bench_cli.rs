@@ -19,7 +19,7 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     let gpu = json["adapter"].is_string();
     assert!(gpu || !musclewrap::gpu::gpu_required(), "a GPU is required here but bench found none");
     let rows = json["rows"].as_array().unwrap();
-    // Each workload and whether all its lines have the lean GPU kernel (then it is timed alone too).
+    // Each workload, and whether all its lines have the lean GPU kernel (then it is timed alone).
     let workloads = [
         ("straight", true),
         ("sphere", true),

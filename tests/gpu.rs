@@ -445,11 +445,14 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
 
 /// As [`lean_kernel_matches_the_cpu_line_by_line`], with more pieces than a uniform buffer holds:
 /// a software adapter's kernel then reads them from storage, as a hardware adapter's always does.
+/// Four in five of the twin model's random lines wrap an obstacle, a piece each at least, so
+/// twice as many lines as a uniform binding holds pieces (1365 on lavapipe) are enough.
 #[test]
 fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_with_its_pieces_in_storage") else { return };
-    let pieces = lean_kernel_matches_the_cpu(&ctx, 1500, "qb=-180:180:20");
-    assert_eq!(pieces, shaders::LeanPieces::Storage, "on {}", ctx.adapter);
+    let fit = ctx.limits.max_uniform_buffer_binding_size as usize / std::mem::size_of::<GpuPiece>();
+    let pieces = lean_kernel_matches_the_cpu(&ctx, 2 * fit.min(5000), "qb=-180:180:30");
+    assert_eq!(pieces, shaders::LeanPieces::Storage, "{fit} pieces fit a uniform binding on {}", ctx.adapter);
 }
 
 /// Lines whose every segment lies on one body leave the lean kernel no piece: their lengths,

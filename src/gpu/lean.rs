@@ -1,9 +1,11 @@
 //! The lean batch kernel's host side (`shaders/lean.wgsl`): lengths and status of the lines of
 //! [`Line::closed_form`], nothing else. The lines stay resident as runs of pieces (a straight
-//! segment, or a wrap over one sphere or cylinder); per chunk of poses the host uploads one
-//! table of rigid transforms per pose (every frame a piece needs its end points in, from the
-//! body frames), reads back one length and one status word per (pose, piece) and sums each
-//! line's pieces in f64, with its straight segments fixed on one body, measured once. Two sets of buffers are in flight, as for the full kernel
+//! segment between points on two bodies, or a wrap over one sphere or cylinder), in a uniform
+//! buffer on a software adapter where they fit one, else in storage ([`LeanPieces`]); per chunk
+//! of poses the host uploads one table of rigid transforms per pose (every frame a piece needs
+//! its end points in, from the body frames), reads back one length and one status word per
+//! (pose, piece) and sums each line's pieces in f64, with its length between points fixed on
+//! one body, measured once. Two sets of buffers are in flight, as for the full kernel
 //! ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms are wanted.
 
 use rayon::prelude::*;
@@ -123,9 +125,9 @@ impl LeanLines {
     }
 
     /// Per (pose, line): its fixed length plus the sum of its pieces' lengths (f64), their
-    /// highest status and the union of their flags, from the kernel's answers per (pose, piece), written straight into
-    /// `out`. Returns the (pose, column) of every line whose sum is not finite (its status and
-    /// flags are left unwritten there).
+    /// highest status and the union of their flags, from the kernel's answers per (pose,
+    /// piece), written straight into `out`. Returns the (pose, column) of every line whose sum
+    /// is not finite (its status and flags are left unwritten there).
     fn write_lines(&self, lengths: &[f32], words: &[u32], out: LineOutputs<'_>) -> Vec<(usize, usize)> {
         let n_pieces = self.pieces.len();
         let LineOutputs { n_lines, columns, lengths: out_lengths, status: out_status, flags: out_flags } = out;
@@ -235,16 +237,15 @@ impl LeanRunner {
         let pieces = if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] };
         let in_uniform = ctx.adapter.is_software()
             && std::mem::size_of_val(pieces) as u64 <= ctx.limits.max_uniform_buffer_binding_size;
-        let (pieces_buf, piece_binding) = match in_uniform {
-            true => (
-                ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("lean pieces"),
-                    contents: bytemuck::cast_slice(pieces),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                }),
-                LeanPieces::Uniform(pieces.len()),
-            ),
-            false => (storage("lean pieces", bytemuck::cast_slice(pieces)), LeanPieces::Storage),
+        let (pieces_buf, piece_binding) = if in_uniform {
+            let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("lean pieces"),
+                contents: bytemuck::cast_slice(pieces),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            (buffer, LeanPieces::Uniform(pieces.len()))
+        } else {
+            (storage("lean pieces", bytemuck::cast_slice(pieces)), LeanPieces::Storage)
         };
         let pipeline = ctx.pipeline(&shaders::lean(piece_binding), "evaluate_lean")?;
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {

@@ -69,9 +69,7 @@ impl AdapterSummary {
             driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
         }
     }
-}
 
-impl AdapterSummary {
     /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, WARP).
     pub fn is_software(&self) -> bool {
         self.device_type == "Cpu"

@@ -49,10 +49,10 @@ const LEAN_PIECES_IN_STORAGE: &str = "@group(0) @binding(1) var<storage, read> p
 pub enum LeanPieces {
     /// A storage buffer (the declaration in shaders/lean.wgsl).
     Storage,
-    /// A uniform buffer of exactly this many pieces. On llvmpipe a storage load is a loop over
-    /// the lanes with a branch per lane and per component, where a uniform load at per-lane
-    /// addresses is one gather: the lean kernel runs about a quarter faster there with its
-    /// pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a different
+    /// A uniform buffer of exactly this many pieces (at least one). On llvmpipe a storage load
+    /// is a loop over the lanes with a branch per lane and per component, where a uniform load
+    /// at per-lane addresses is one gather: the lean kernel runs about a quarter faster there
+    /// with its pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a different
     /// address by each lane can be serialised, so there the pieces stay in storage.
     Uniform(usize),
 }
@@ -62,7 +62,7 @@ pub enum LeanPieces {
 pub fn lean(pieces: LeanPieces) -> Kernel {
     let mut source = [COMMON, LEAN].join("\n");
     if let LeanPieces::Uniform(n) = pieces {
-        let uniform = format!("@group(0) @binding(1) var<uniform> pieces: array<Piece, {}>;", n.max(1));
+        let uniform = format!("@group(0) @binding(1) var<uniform> pieces: array<Piece, {n}>;");
         source = source.replacen(LEAN_PIECES_IN_STORAGE, &uniform, 1);
     }
     Kernel { name: "lean", source, entry_points: &["evaluate_lean"] }

@@ -166,20 +166,22 @@ fn fill_cpu(
         .for_each_init(lean::Scratch::default, |scratch, (k, (((lengths, status), flags), arms))| {
             let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
             let frames = body_frames(model, q);
-            let mut put = |l: usize, r: LineResult| {
-                lengths[l] = r.length;
-                status[l] = status_code(r.status);
-                flags[l] = r.flags;
-            };
             let mut overflowed = Vec::new();
-            lean.evaluate(&frames, scratch, |l, r| if r.length.is_finite() { put(l, r) } else { overflowed.push(l) });
+            lean.evaluate(&frames, scratch, |l, length, code, flag| {
+                if length.is_finite() {
+                    (lengths[l], status[l], flags[l]) = (length, code, flag);
+                } else {
+                    overflowed.push(l);
+                }
+            });
             if which.is_empty() && overflowed.is_empty() && m == 0 {
                 return;
             }
             let placed = place_obstacles(model, &frames);
             let motions = if m > 0 { coordinate_motions(model, q, &frames) } else { Vec::new() };
             for &l in which.iter().chain(&overflowed) {
-                put(l, evaluate_line_placed(&lines[l], q, &frames, &placed));
+                let r = evaluate_line_placed(&lines[l], q, &frames, &placed);
+                (lengths[l], status[l], flags[l]) = (r.length, status_code(r.status), r.flags);
             }
             if m > 0 {
                 for l in lean.lines().chain(which.iter().copied()) {

@@ -21,11 +21,10 @@
 
 use nalgebra::Vector3;
 
-use crate::eval::{flags, LineResult};
+use crate::eval::flags;
 use crate::frame::Frame;
 use crate::model::{ClosedForm, Line, Model, ObstacleShape};
 use crate::wrap::tangency::ON_SURFACE;
-use crate::wrap::Status;
 
 /// Bounding points of one kind of wrap, in the obstacle frame, one entry per (pose, line).
 #[derive(Clone, Debug, Default)]
@@ -413,10 +412,10 @@ impl LeanPlan {
     }
 
     /// Evaluates every lean line at one pose with body frames `frames`, calling `put(line,
-    /// result)` for each. A non-finite answer (only possible for coordinates near 1e77, where
+    /// length, status code, flags)` for each ([`crate::eval::status_code`], [`flags`]). A non-finite answer (only possible for coordinates near 1e77, where
     /// the products of `planar` overflow: it then gives NaN) is handed on as such for the caller
     /// to re-evaluate.
-    pub fn evaluate(&self, frames: &[Frame], scratch: &mut Scratch, mut put: impl FnMut(usize, LineResult)) {
+    pub fn evaluate(&self, frames: &[Frame], scratch: &mut Scratch, mut put: impl FnMut(usize, f64, u8, u8)) {
         scratch.placed.clear();
         scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));
         // A body's frame in obstacle o's frame: placed(o)⁻¹ ∘ frame(body).
@@ -448,13 +447,7 @@ impl LeanPlan {
             for [(b, p), (c, s)] in &ll.segments {
                 length += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
             }
-            let status = match code & 3 {
-                2 => Status::Inside,
-                1 => Status::Wrapped,
-                _ => Status::Straight,
-            };
-            let flags = if code & PIERCES != 0 { flags::PIERCES } else { 0 };
-            put(ll.line, LineResult { length, status, flags });
+            put(ll.line, length, code & 3, if code & PIERCES != 0 { flags::PIERCES } else { 0 });
         }
     }
 }
@@ -465,6 +458,7 @@ mod tests {
     use crate::eval::status_code;
     use crate::wrap::cylinder::wrap_cylinder;
     use crate::wrap::sphere::wrap_sphere;
+    use crate::wrap::Status;
     use std::f64::consts::PI;
 
     #[test]

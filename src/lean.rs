@@ -412,9 +412,9 @@ impl LeanPlan {
     }
 
     /// Evaluates every lean line at one pose with body frames `frames`, calling `put(line,
-    /// length, status code, flags)` for each ([`crate::eval::status_code`], [`flags`]). A non-finite answer (only possible for coordinates near 1e77, where
-    /// the products of `planar` overflow: it then gives NaN) is handed on as such for the caller
-    /// to re-evaluate.
+    /// length, status code, flags)` for each ([`crate::eval::status_code`], [`flags`]). A
+    /// non-finite answer (only possible for coordinates near 1e77, where the products of
+    /// `planar` overflow: it then gives NaN) is handed on as such for the caller to re-evaluate.
     pub fn evaluate(&self, frames: &[Frame], scratch: &mut Scratch, mut put: impl FnMut(usize, f64, u8, u8)) {
         scratch.placed.clear();
         scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));

@@ -11,7 +11,7 @@ use crate::frame::Frame;
 use crate::gpu::batch::{self, BatchRunner};
 use crate::gpu::lean::{Finished, LeanRunner, LineOutputs};
 use crate::gpu::{AdapterSummary, GpuContext};
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, FrameCache, Piece};
 use crate::lean::{self, LeanPlan};
 use crate::model::{Line, Model};
 use crate::moment_arm::{coordinate_motions, moment_arms, moment_arms_placed};
@@ -163,33 +163,36 @@ fn fill_cpu(
         .zip(batch.flags.par_chunks_mut(n_lines))
         .zip(arms.par_chunks_mut(arms_per_pose))
         .enumerate()
-        .for_each_init(lean::Scratch::default, |scratch, (k, (((lengths, status), flags), arms))| {
-            let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
-            let frames = body_frames(model, q);
-            let mut overflowed = Vec::new();
-            lean.evaluate(&frames, scratch, |l, length, code, flag| {
-                if length.is_finite() {
-                    (lengths[l], status[l], flags[l]) = (length, code, flag);
-                } else {
-                    overflowed.push(l);
+        .for_each_init(
+            Default::default,
+            |(scratch, cache): &mut (lean::Scratch, FrameCache), (k, (((lengths, status), flags), arms))| {
+                let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
+                let frames = cache.frames(model, q);
+                let mut overflowed = Vec::new();
+                lean.evaluate(frames, scratch, |l, length, code, flag| {
+                    if length.is_finite() {
+                        (lengths[l], status[l], flags[l]) = (length, code, flag);
+                    } else {
+                        overflowed.push(l);
+                    }
+                });
+                if which.is_empty() && overflowed.is_empty() && m == 0 {
+                    return;
                 }
-            });
-            if which.is_empty() && overflowed.is_empty() && m == 0 {
-                return;
-            }
-            let placed = place_obstacles(model, &frames);
-            let motions = if m > 0 { coordinate_motions(model, q, &frames) } else { Vec::new() };
-            for &l in which.iter().chain(&overflowed) {
-                let r = evaluate_line_placed(&lines[l], q, &frames, &placed);
-                (lengths[l], status[l], flags[l]) = (r.length, status_code(r.status), r.flags);
-            }
-            if m > 0 {
-                for l in lean.lines().chain(which.iter().copied()) {
-                    let a = moment_arms_placed(model, &lines[l], q, &frames, &placed, &motions, moments);
-                    arms[l * m..(l + 1) * m].copy_from_slice(&a);
+                let placed = place_obstacles(model, frames);
+                let motions = if m > 0 { coordinate_motions(model, q, frames) } else { Vec::new() };
+                for &l in which.iter().chain(&overflowed) {
+                    let r = evaluate_line_placed(&lines[l], q, frames, &placed);
+                    (lengths[l], status[l], flags[l]) = (r.length, status_code(r.status), r.flags);
                 }
-            }
-        });
+                if m > 0 {
+                    for l in lean.lines().chain(which.iter().copied()) {
+                        let a = moment_arms_placed(model, &lines[l], q, frames, &placed, &motions, moments);
+                        arms[l * m..(l + 1) * m].copy_from_slice(&a);
+                    }
+                }
+            },
+        );
 }
 
 /// Where [`Evaluator`] runs.
@@ -429,7 +432,10 @@ impl<'m> Evaluator<'m> {
                             Runner::Full(r) => {
                                 let frames: Vec<Frame> = (0..got)
                                     .into_par_iter()
-                                    .flat_map_iter(|k| body_frames(model, &poses[k * n..(k + 1) * n]))
+                                    .map_init(FrameCache::default, |cache, k| {
+                                        cache.frames(model, &poses[k * n..(k + 1) * n]).to_vec()
+                                    })
+                                    .flatten_iter()
                                     .collect();
                                 // The full kernel runs only for moment arms: every pose's motions.
                                 let per_pose = model.bodies.len();

@@ -27,22 +27,74 @@ pub fn body_frames(model: &Model, q: &[f64]) -> Vec<Frame> {
     for body in &model.bodies {
         let frame = match (body.parent, &body.joint) {
             (None, _) | (_, Joint::Root) => Frame::IDENTITY,
-            (Some(parent), joint) => {
-                let (centre, child_centre) = match joint {
-                    Joint::Fixed { centre, child_centre }
-                    | Joint::Hinge { centre, child_centre, .. }
-                    | Joint::Ball { centre, child_centre, .. } => (*centre, *child_centre),
-                    Joint::Root => unreachable!(),
-                };
-                let r = joint_rotation(joint, q);
-                // x_parent = c_parent + R (x_child − c_child)
-                let relative = Frame { origin: centre - r * child_centre, axes: r };
-                frames[parent].compose(&relative)
-            }
+            (Some(parent), joint) => frames[parent].compose(&joint_frame(joint, q)),
         };
         frames.push(frame);
     }
     frames
+}
+
+/// A body's frame in its parent's, by its joint at pose `q`: x_parent = c_parent + R (x_child −
+/// c_child) (the root's: the identity).
+fn joint_frame(joint: &Joint, q: &[f64]) -> Frame {
+    let (centre, child_centre) = match joint {
+        Joint::Root => return Frame::IDENTITY,
+        Joint::Fixed { centre, child_centre }
+        | Joint::Hinge { centre, child_centre, .. }
+        | Joint::Ball { centre, child_centre, .. } => (*centre, *child_centre),
+    };
+    let r = joint_rotation(joint, q);
+    Frame { origin: centre - r * child_centre, axes: r }
+}
+
+/// The coordinates a joint turns by.
+fn joint_coordinates(joint: &Joint) -> &[usize] {
+    match joint {
+        Joint::Root | Joint::Fixed { .. } => &[],
+        Joint::Hinge { coordinate, .. } => std::slice::from_ref(coordinate),
+        Joint::Ball { coordinates, .. } => coordinates,
+    }
+}
+
+/// [`body_frames`] for a run of poses, as a sweep gives them: a joint's frame is computed again
+/// only where its own coordinates changed since the pose before, so a sweep that moves one joint
+/// takes one joint rotation a pose, not one for every joint. The frames are the same to the bit
+/// as [`body_frames`] gives.
+#[derive(Clone, Debug, Default)]
+pub struct FrameCache {
+    /// The last pose, and each body's frame in its parent's at it.
+    q: Vec<f64>,
+    joints: Vec<Frame>,
+    frames: Vec<Frame>,
+}
+
+impl FrameCache {
+    /// The body frames at pose `q` (radians, all of the model's coordinates).
+    pub fn frames(&mut self, model: &Model, q: &[f64]) -> &[Frame] {
+        let fresh = self.q.len() != q.len() || self.joints.len() != model.bodies.len();
+        if fresh {
+            self.joints.clear();
+            self.joints.extend(model.bodies.iter().map(|b| joint_frame(&b.joint, q)));
+        } else {
+            for (body, joint) in model.bodies.iter().zip(&mut self.joints) {
+                // Bitwise, so that a changed −0.0 or NaN is a change too.
+                if joint_coordinates(&body.joint).iter().any(|&c| q[c].to_bits() != self.q[c].to_bits()) {
+                    *joint = joint_frame(&body.joint, q);
+                }
+            }
+        }
+        self.q.clear();
+        self.q.extend_from_slice(q);
+        self.frames.clear();
+        for (body, joint) in model.bodies.iter().zip(&self.joints) {
+            let frame = match (body.parent, &body.joint) {
+                (None, _) | (_, Joint::Root) => Frame::IDENTITY,
+                (Some(parent), _) => self.frames[parent].compose(joint),
+            };
+            self.frames.push(frame);
+        }
+        &self.frames
+    }
 }
 
 /// The obstacle `index` of `model` in the root frame, given the body frames at a pose.
@@ -205,4 +257,44 @@ pub fn inspect(model: &Model, q: &[f64]) -> Vec<serde_json::Value> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numeric::SplitMix;
+
+    /// The cache against a fresh [`body_frames`] at every pose of a sequence that sweeps one
+    /// coordinate, then others, then jumps anywhere, in both shipped models: equal to the bit.
+    #[test]
+    fn cached_frames_equal_fresh_ones_to_the_bit() {
+        for model in [crate::model::file::k2_shoulder().unwrap(), crate::model::file::garner_elbow().unwrap()] {
+            let n = model.coordinates.len();
+            let mut rng = SplitMix(7);
+            let mut q = model.default_pose();
+            let mut cache = FrameCache::default();
+            for step in 0..600 {
+                match step / 100 {
+                    0 => q[0] = 0.01 * step as f64,
+                    1 => q[n - 1] = -0.02 * step as f64,
+                    2 | 3 => q[step % n] = rng.uniform(),
+                    4 => q.iter_mut().for_each(|x| *x = 2.0 * rng.uniform()),
+                    _ => q[step % n] = if step % 2 == 0 { 0.0 } else { -0.0 },
+                }
+                let (cached, fresh) = (cache.frames(&model, &q).to_vec(), body_frames(&model, &q));
+                for (a, b) in cached.iter().zip(&fresh) {
+                    assert!(
+                        a.origin
+                            .iter()
+                            .chain(a.axes.iter())
+                            .zip(b.origin.iter().chain(b.axes.iter()))
+                            .all(|(x, y)| x.to_bits() == y.to_bits()),
+                        "{} step {step}: {a:?} vs {b:?}",
+                        model.name
+                    );
+                }
+                assert_eq!(cached.len(), fresh.len());
+            }
+        }
+    }
 }

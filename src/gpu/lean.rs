@@ -16,7 +16,7 @@ use super::shaders::{self, LeanPieces};
 use super::{GpuContext, InFlight};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::kinematics::body_frames;
+use crate::kinematics::FrameCache;
 use crate::model::{Line, Model, ObstacleShape};
 use nalgebra::Vector3;
 
@@ -335,9 +335,12 @@ impl LeanRunner {
         self.table.resize(n_poses * per_pose, GpuRigid::default());
         if per_pose > 0 {
             let plan = &self.plan;
-            self.table.par_chunks_mut(per_pose).enumerate().for_each_init(Vec::new, |placed, (k, out)| {
-                plan.fill_table(&body_frames(model, &poses[k * n..(k + 1) * n]), placed, out)
-            });
+            self.table.par_chunks_mut(per_pose).enumerate().for_each_init(
+                Default::default,
+                |(placed, cache): &mut (Vec<Frame>, FrameCache), (k, out)| {
+                    plan.fill_table(cache.frames(model, &poses[k * n..(k + 1) * n]), placed, out)
+                },
+            );
         }
         let ((x, y), params) = self.dispatch(ctx, n_poses);
         let slot = self.slots.free()?;

@@ -4,7 +4,8 @@
 # as this project's machine gives), then the workloads with a GPU kernel at 1e8 (a dispatch
 # big enough to fill a real GPU: the kernel alone, and end to end with every length read back).
 #
-# The device machine reaches no registry, so nothing is built there. Prepare here, once:
+# The device machine reaches no registry, so nothing is built there (a binary built here needs
+# glibc 2.35, which the device image's newer system has). Prepare here, once:
 #   cargo build --release --locked
 #   mkdir -p .device && strip -o .device/musclewrap target/release/musclewrap
 #   mkdir -p .gl && (cd .gl && apt-get download libvulkan1)   # the Vulkan loader, in case

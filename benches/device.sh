@@ -5,7 +5,7 @@
 # big enough to fill a real GPU: the kernel alone, and end to end with every length read back).
 #
 # The device machine reaches no registry, so nothing is built there (a binary built here needs
-# glibc 2.35, which the device image's newer system has). Prepare here, once:
+# glibc 2.35 or newer; the script prints the device's `ldd --version` first). Prepare here, once:
 #   cargo build --release --locked
 #   mkdir -p .device && strip -o .device/musclewrap target/release/musclewrap
 #   mkdir -p .gl && (cd .gl && apt-get download libvulkan1)   # the Vulkan loader, in case
@@ -34,7 +34,7 @@ if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ] && [ -f "$icd" ]; then
 fi
 
 {
-    echo "== $(date -u +%FT%TZ) on $(nproc) cores"
+    echo "== $(date -u +%FT%TZ) on $(nproc) cores, $(ldd --version 2>/dev/null | head -1)"
     nvidia-smi -L 2>/dev/null || echo "nvidia-smi: not found"
     "$bin" info
     adapter=$("$bin" info 2>/dev/null | sed -n 's/^chosen: //p')

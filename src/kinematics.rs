@@ -59,7 +59,8 @@ fn joint_coordinates(joint: &Joint) -> &[usize] {
 /// [`body_frames`] for a run of poses, as a sweep gives them: a joint's frame is computed again
 /// only where its own coordinates changed since the pose before, so a sweep that moves one joint
 /// takes one joint rotation a pose, not one for every joint. The frames are the same to the bit
-/// as [`body_frames`] gives.
+/// as [`body_frames`] gives. One cache serves one model: it keeps that model's joint frames, and
+/// knows a new model only by a different number of bodies or coordinates.
 #[derive(Clone, Debug, Default)]
 pub struct FrameCache {
     /// The last pose, and each body's frame in its parent's at it.
@@ -265,10 +266,36 @@ mod tests {
     use crate::numeric::SplitMix;
 
     /// The cache against a fresh [`body_frames`] at every pose of a sequence that sweeps one
-    /// coordinate, then others, then jumps anywhere, in both shipped models: equal to the bit.
+    /// coordinate, then others, then jumps anywhere, then flips coordinates between 0 and −0,
+    /// in both shipped models (ball joints, hinges) and in a chain with a fixed joint between
+    /// two hinges: equal to the bit.
     #[test]
     fn cached_frames_equal_fresh_ones_to_the_bit() {
-        for model in [crate::model::file::k2_shoulder().unwrap(), crate::model::file::garner_elbow().unwrap()] {
+        let chain = crate::model::file::from_str(
+            r#"[model]
+name = "chain"
+units = "m"
+[[body]]
+name = "a"
+[[body]]
+name = "b"
+parent = "a"
+joint = { type = "hinge", centre = [0.1, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "qb", default = 0.0, min = -90.0, max = 90.0 } ]
+[[body]]
+name = "c"
+parent = "b"
+joint = { type = "fixed", centre = [0.0, -0.3, 0.0] }
+[[body]]
+name = "d"
+parent = "c"
+joint = { type = "hinge", centre = [0.0, -0.2, 0.1], axis = [0.6, 0.0, 0.8] }
+coordinates = [ { name = "qd", default = 0.0, min = -90.0, max = 90.0 } ]
+"#,
+            "chain",
+        )
+        .unwrap();
+        for model in [crate::model::file::k2_shoulder().unwrap(), crate::model::file::garner_elbow().unwrap(), chain] {
             let n = model.coordinates.len();
             let mut rng = SplitMix(7);
             let mut q = model.default_pose();
@@ -279,7 +306,7 @@ mod tests {
                     1 => q[n - 1] = -0.02 * step as f64,
                     2 | 3 => q[step % n] = rng.uniform(),
                     4 => q.iter_mut().for_each(|x| *x = 2.0 * rng.uniform()),
-                    _ => q[step % n] = if step % 2 == 0 { 0.0 } else { -0.0 },
+                    _ => q[step % n] = if (step / n) % 2 == 0 { 0.0 } else { -0.0 },
                 }
                 let (cached, fresh) = (cache.frames(&model, &q).to_vec(), body_frames(&model, &q));
                 for (a, b) in cached.iter().zip(&fresh) {

@@ -430,15 +430,15 @@ impl<'m> Evaluator<'m> {
                         match &mut g.runner {
                             Runner::Lean(r) => r.start(&g.ctx, model, &poses, got)?,
                             Runner::Full(r) => {
-                                let frames: Vec<Frame> = (0..got)
-                                    .into_par_iter()
-                                    .map_init(FrameCache::default, |cache, k| {
-                                        cache.frames(model, &poses[k * n..(k + 1) * n]).to_vec()
-                                    })
-                                    .flatten_iter()
-                                    .collect();
-                                // The full kernel runs only for moment arms: every pose's motions.
                                 let per_pose = model.bodies.len();
+                                let mut frames = vec![Frame::IDENTITY; got * per_pose];
+                                frames.par_chunks_mut(per_pose.max(1)).enumerate().for_each_init(
+                                    FrameCache::default,
+                                    |cache, (k, out)| {
+                                        out.copy_from_slice(cache.frames(model, &poses[k * n..(k + 1) * n]))
+                                    },
+                                );
+                                // The full kernel runs only for moment arms: every pose's motions.
                                 let motions: Vec<_> = (0..got)
                                     .into_par_iter()
                                     .map(|k| {

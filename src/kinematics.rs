@@ -23,15 +23,22 @@ pub fn joint_rotation(joint: &Joint, q: &[f64]) -> Matrix3<f64> {
 /// Every body's frame in the root frame at pose `q`: a point fixed in body b at `x` is at
 /// `frames[b].to_parent(x)` in the root frame.
 pub fn body_frames(model: &Model, q: &[f64]) -> Vec<Frame> {
-    let mut frames: Vec<Frame> = Vec::with_capacity(model.bodies.len());
-    for body in &model.bodies {
+    let mut frames = Vec::with_capacity(model.bodies.len());
+    chain(model, |b| joint_frame(&model.bodies[b].joint, q), &mut frames);
+    frames
+}
+
+/// Every body's frame in the root frame into `frames` (emptied first), given each body's frame
+/// in its parent's (`joint`, by body index): parents come before their children.
+fn chain(model: &Model, joint: impl Fn(usize) -> Frame, frames: &mut Vec<Frame>) {
+    frames.clear();
+    for (b, body) in model.bodies.iter().enumerate() {
         let frame = match (body.parent, &body.joint) {
             (None, _) | (_, Joint::Root) => Frame::IDENTITY,
-            (Some(parent), joint) => frames[parent].compose(&joint_frame(joint, q)),
+            (Some(parent), _) => frames[parent].compose(&joint(b)),
         };
         frames.push(frame);
     }
-    frames
 }
 
 /// A body's frame in its parent's, by its joint at pose `q`: x_parent = c_parent + R (x_child −
@@ -86,14 +93,8 @@ impl FrameCache {
         }
         self.q.clear();
         self.q.extend_from_slice(q);
-        self.frames.clear();
-        for (body, joint) in model.bodies.iter().zip(&self.joints) {
-            let frame = match (body.parent, &body.joint) {
-                (None, _) | (_, Joint::Root) => Frame::IDENTITY,
-                (Some(parent), _) => self.frames[parent].compose(joint),
-            };
-            self.frames.push(frame);
-        }
+        let joints = &self.joints;
+        chain(model, |b| joints[b], &mut self.frames);
         &self.frames
     }
 }

@@ -345,10 +345,12 @@ impl LeanPlan {
         let mut wraps = Vec::new();
         let mut model_obstacles: Vec<usize> = Vec::new(); // parallel to plan.obstacles
         for &l in which {
-            let Some(ClosedForm { points, wrap }) = lines[l].closed_form(model) else {
+            let Some(form) = lines[l].closed_form(model) else {
                 rest.push(l);
                 continue;
             };
+            let (fixed, moving) = form.split_fixed();
+            let ClosedForm { points, wrap } = form;
             let wrap = wrap.map(|(after, o)| {
                 let (kind, radius, frame) = match &model.obstacles[o].shape {
                     ObstacleShape::Sphere { radius, frame } => (Kind::Sphere, *radius, *frame),
@@ -364,14 +366,8 @@ impl LeanPlan {
                 let ps = index_of(&mut plan.pairs, (points[after + 1].0, oi));
                 (after, kind, [pp, ps], points[after].1, points[after + 1].1, radius)
             });
-            let (mut segments, mut fixed) = (Vec::new(), 0.0);
-            for (j, pair) in points.windows(2).enumerate() {
-                match (wrap.is_some_and(|w| w.0 == j), pair[0].0 == pair[1].0) {
-                    (true, _) => {}
-                    (false, true) => fixed += (pair[1].1 - pair[0].1).norm(),
-                    (false, false) => segments.push([pair[0], pair[1]]),
-                }
-            }
+            let straight = moving.into_iter().filter(|&k| wrap.is_none_or(|w| w.0 != k));
+            let segments = straight.map(|k| [points[k], points[k + 1]]).collect();
             wraps.push(wrap);
             plan.lines.push(LeanLine { line: l, segments, fixed, wrap: None });
         }

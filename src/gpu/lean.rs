@@ -54,14 +54,10 @@ impl LeanLines {
                     line.index_in_muscle, line.muscle
                 ))
             })?;
-            let (first, mut fixed) = (plan.pieces.len(), 0.0);
-            for (k, pair) in form.points.windows(2).enumerate() {
-                let ((body_p, p), (body_s, s)) = (pair[0], pair[1]);
+            let (first, (fixed, moving)) = (plan.pieces.len(), form.split_fixed());
+            for k in moving {
+                let ((body_p, p), (body_s, s)) = (form.points[k], form.points[k + 1]);
                 let wrap = form.wrap.filter(|&(after, _)| after == k).map(|(_, o)| &model.obstacles[o]);
-                if wrap.is_none() && body_p == body_s {
-                    fixed += (s - p).norm();
-                    continue;
-                }
                 // A wrap in its obstacle's frame; a straight segment in P's body frame.
                 let (kind, radius, y) = match wrap {
                     None => (KIND_NONE, 0.0, (body_p, Frame::IDENTITY)),

@@ -52,8 +52,8 @@ pub enum LeanPieces {
     /// A uniform buffer of exactly this many pieces (at least one). On llvmpipe a storage load
     /// is a loop over the lanes with a branch per lane and per component, where a uniform load
     /// at per-lane addresses is one gather: the lean kernel runs about a quarter faster there
-    /// with its pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a different
-    /// address by each lane can be serialised, so there the pieces stay in storage.
+    /// with its pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a
+    /// different address by each lane can be serialised, so there the pieces stay in storage.
     Uniform(usize),
 }
 

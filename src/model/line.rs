@@ -126,6 +126,24 @@ impl Line {
 pub struct ClosedForm {
     /// (body, point in the body's frame), origin first.
     pub points: Vec<(usize, Vector3<f64>)>,
-    /// The obstacle (index into [`Model::obstacles`]) and the point after which it wraps.
+    /// The point after which the obstacle wraps, and the obstacle (index into
+    /// [`Model::obstacles`]).
     pub wrap: Option<(usize, usize)>,
+}
+
+impl ClosedForm {
+    /// The length of its straight pieces with both ends on one body, the same at every pose,
+    /// and the first point k of each of its other pieces (from point k to k + 1), in order: the
+    /// wrap, and the straight pieces between two bodies, which the batch paths evaluate per pose.
+    pub fn split_fixed(&self) -> (f64, Vec<usize>) {
+        let (mut fixed, mut moving) = (0.0, Vec::new());
+        for (k, pair) in self.points.windows(2).enumerate() {
+            if self.wrap.is_none_or(|(after, _)| after != k) && pair[0].0 == pair[1].0 {
+                fixed += (pair[1].1 - pair[0].1).norm();
+            } else {
+                moving.push(k);
+            }
+        }
+        (fixed, moving)
+    }
 }

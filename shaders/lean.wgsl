@@ -2,27 +2,31 @@
 // else (no contact points, no moment arms: those take the full kernel, batch.wgsl). CPU twin:
 // src/lean.rs, the same reduction of Appendices C and D to one arctangent (its module doc
 // derives it), here in f32. Rust twins of the structs: src/gpu/layout.rs (GpuLeanParams,
-// GpuRigid, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
+// GpuGroup, GpuRigid, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
 //
 // A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
 // between two end points fixed on bodies (a straight segment with both ends on one body has the
 // same length at every pose: the host adds it, and it is no piece here). Per pose the host
 // uploads a table of rigid transforms: every frame a piece needs its end points in (the
 // obstacle's frame for a wrap, P's body frame for a straight segment, whose length does not
-// depend on the frame). One invocation per (pose, piece), with no loop, and the closed form of
-// both obstacle sets computed as one with no branch: on a software adapter (lavapipe) the
-// lanes of a SIMD batch run every branch that any of them takes, and every storage load is per
-// lane, about 0.6 ns a float there. So a piece loads itself and at most two frames of 7
-// floats; an end point on the piece's own body (FIXED) loads none, behind the kernel's only two
-// branches. On a software adapter the host swaps the pieces' declaration below for a uniform
-// array of them (src/gpu/shaders.rs, LeanPieces), which llvmpipe loads by one gather a field.
+// depend on the frame). The pieces come in groups that take the same two frames of the table.
+//
+// One invocation per pose runs every group's pieces, the closed form of both obstacle sets
+// computed as one with no branch. Every invocation walks the same groups and pieces in the same
+// order, so each reads the same piece at once: a broadcast from a uniform buffer on hardware,
+// and on a software adapter (lavapipe), where the lanes of a SIMD batch run every branch that
+// any of them takes and every storage load is a loop over the lanes (about 0.6 ns a float), a
+// pose loads each frame it needs once, not once per piece. The host swaps the declarations of
+// pieces and groups below for uniform arrays where they fit one (src/gpu/shaders.rs,
+// LeanPieces). The answers go to rows of one piece each, the poses along the row, so that on
+// hardware neighbouring invocations write neighbouring words.
 //
 // f32 limits: products of four coordinates (ρ_P² ρ_S²) must stay finite, so coordinates up to
 // about 1e9 model units; a non-finite length is re-evaluated on the CPU by the host.
 
 struct LeanParams {
     n_poses: u32,
-    n_pieces: u32,
+    n_groups: u32,
     frames_per_pose: u32,
     _pad0: u32,
 }
@@ -34,11 +38,19 @@ struct Rigid {
     t: vec4<f32>,
 }
 
+// The pieces first..end, whose end points come into their frames by the same two frames.
+struct Group {
+    frame_p: u32,       // index into a pose's table: P's body in the pieces' frames, or FIXED
+    frame_s: u32,       // S's body in the pieces' frames, or FIXED
+    first: u32,
+    end: u32,
+}
+
 struct Piece {
     kind: u32,          // KIND_NONE, KIND_SPHERE, KIND_CYLINDER
     radius: f32,        // signed for the cylinder
-    frame_p: u32,       // index into a pose's table: P's body in the piece's frame, or FIXED
-    frame_s: u32,       // S's body in the piece's frame, or FIXED
+    slot: u32,          // its row of the outputs
+    _pad: u32,
     p: vec4<f32>,       // P in its body's frame; w unused
     s: vec4<f32>,       // S in its body's frame; w unused
 }
@@ -48,8 +60,9 @@ const FIXED: u32 = 0xffffffffu;
 
 @group(0) @binding(0) var<uniform> params: LeanParams;
 @group(0) @binding(1) var<storage, read> pieces: array<Piece>;
+@group(0) @binding(5) var<storage, read> groups: array<Group>;
 @group(0) @binding(2) var<storage, read> frames: array<Rigid>;      // n_poses × frames_per_pose
-@group(0) @binding(3) var<storage, read_write> out_length: array<f32>; // n_poses × n_pieces
+@group(0) @binding(3) var<storage, read_write> out_length: array<f32>; // n_pieces × n_poses
 @group(0) @binding(4) var<storage, read_write> out_status: array<u32>;
 
 // Length and status code | FLAG_PIERCES << 8 of one piece.
@@ -121,23 +134,36 @@ fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
 
 @compute @workgroup_size(64)
 fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = invocation_index(gid, nwg);
-    if (i >= params.n_poses * params.n_pieces) {
+    let pose = invocation_index(gid, nwg);
+    if (pose >= params.n_poses) {
         return;
     }
-    let pose = i / params.n_pieces;
-    let piece = pieces[i - pose * params.n_pieces];
     let t = pose * params.frames_per_pose;
-    // An end point on the piece's own body comes in the piece's frame already (FIXED).
-    var p = piece.p.xyz;
-    if (piece.frame_p != FIXED) {
-        p = apply(frames[t + piece.frame_p], p);
+    for (var g = 0u; g < params.n_groups; g++) {
+        let group = groups[g];
+        // An end point on the pieces' own body comes in their frame already (FIXED).
+        var to_p: Rigid;
+        if (group.frame_p != FIXED) {
+            to_p = frames[t + group.frame_p];
+        }
+        var to_s: Rigid;
+        if (group.frame_s != FIXED) {
+            to_s = frames[t + group.frame_s];
+        }
+        for (var k = group.first; k < group.end; k++) {
+            let piece = pieces[k];
+            var p = piece.p.xyz;
+            if (group.frame_p != FIXED) {
+                p = apply(to_p, p);
+            }
+            var s = piece.s.xyz;
+            if (group.frame_s != FIXED) {
+                s = apply(to_s, s);
+            }
+            let out = lean_piece(piece.kind, piece.radius, p, s);
+            let i = piece.slot * params.n_poses + pose;
+            out_length[i] = out.length;
+            out_status[i] = out.word;
+        }
     }
-    var s = piece.s.xyz;
-    if (piece.frame_s != FIXED) {
-        s = apply(frames[t + piece.frame_s], s);
-    }
-    let out = lean_piece(piece.kind, piece.radius, p, s);
-    out_length[i] = out.length;
-    out_status[i] = out.word;
 }

@@ -7,8 +7,8 @@ use common::cases::{self, Set};
 use common::{gpu_of, gpu_or_skip, point, rng};
 use musclewrap::gpu::cases::{CasePipelines, Entry};
 use musclewrap::gpu::layout::{
-    GpuCase, GpuCaseOut, GpuFrame, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, GpuRigid, KIND_CYLINDER,
-    KIND_SPHERE,
+    GpuCase, GpuCaseOut, GpuFrame, GpuGroup, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, GpuRigid,
+    KIND_CYLINDER, KIND_SPHERE,
 };
 use musclewrap::gpu::{shaders, BackendChoice, GpuContext};
 use musclewrap::wrap::{cylinder, sphere, tangency};
@@ -40,7 +40,7 @@ fn every_kernel_parses_and_validates_without_a_gpu() {
 fn wgsl_structs_match_their_rust_twins() {
     use std::mem::{offset_of, size_of};
     type Fields = Vec<(&'static str, usize)>;
-    let expect: [(&str, usize, Fields); 10] = [
+    let expect: [(&str, usize, Fields); 11] = [
         (
             "Frame",
             size_of::<GpuFrame>(),
@@ -95,7 +95,7 @@ fn wgsl_structs_match_their_rust_twins() {
             size_of::<GpuLeanParams>(),
             vec![
                 ("n_poses", offset_of!(GpuLeanParams, n_poses)),
-                ("n_pieces", offset_of!(GpuLeanParams, n_pieces)),
+                ("n_groups", offset_of!(GpuLeanParams, n_groups)),
                 ("frames_per_pose", offset_of!(GpuLeanParams, frames_per_pose)),
             ],
         ),
@@ -106,10 +106,19 @@ fn wgsl_structs_match_their_rust_twins() {
             vec![
                 ("kind", offset_of!(GpuPiece, kind)),
                 ("radius", offset_of!(GpuPiece, radius)),
-                ("frame_p", offset_of!(GpuPiece, frame_p)),
-                ("frame_s", offset_of!(GpuPiece, frame_s)),
+                ("slot", offset_of!(GpuPiece, slot)),
                 ("p", offset_of!(GpuPiece, p)),
                 ("s", offset_of!(GpuPiece, s)),
+            ],
+        ),
+        (
+            "Group",
+            size_of::<GpuGroup>(),
+            vec![
+                ("frame_p", offset_of!(GpuGroup, frame_p)),
+                ("frame_s", offset_of!(GpuGroup, frame_s)),
+                ("first", offset_of!(GpuGroup, first)),
+                ("end", offset_of!(GpuGroup, end)),
             ],
         ),
         ("Wrap", 0, vec![]),
@@ -153,7 +162,7 @@ fn wgsl_structs_match_their_rust_twins() {
             assert_eq!(v, value, "{name}");
         }
     }
-    assert!(seen >= 9, "checked {seen} structs");
+    assert!(seen >= 10, "checked {seen} structs");
     // The lean kernel's marker of an end point given in its piece's frame.
     let m = module(&shaders::lean(shaders::LeanPieces::Storage));
     let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("FIXED")).expect("FIXED");
@@ -438,13 +447,11 @@ path = [ { obstacle = "ball" } ]
 fn lean_kernel_matches_the_cpu_line_by_line() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_line_by_line") else { return };
     let pieces = lean_kernel_matches_the_cpu(&ctx, 240, "qb=-180:180:7.5");
-    if ctx.adapter.is_software() {
-        assert!(matches!(pieces, shaders::LeanPieces::Uniform(_)), "{pieces:?} on {}", ctx.adapter);
-    }
+    assert!(matches!(pieces, shaders::LeanPieces::Uniform { .. }), "{pieces:?} on {}", ctx.adapter);
 }
 
 /// As [`lean_kernel_matches_the_cpu_line_by_line`], with more pieces than a uniform buffer holds:
-/// a software adapter's kernel then reads them from storage, as a hardware adapter's always does.
+/// the kernel then reads them and their groups from storage.
 /// Four in five of the twin model's random lines wrap an obstacle, a piece each at least, so
 /// twice as many lines as a uniform binding holds pieces (1365 on lavapipe) are enough.
 #[test]

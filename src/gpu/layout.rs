@@ -155,14 +155,30 @@ const _: () = assert!(std::mem::size_of::<GpuPoint>() == 32);
 pub struct GpuLeanParams {
     /// Poses in this dispatch.
     pub n_poses: u32,
-    /// Pieces of the lines on the GPU.
-    pub n_pieces: u32,
+    /// Groups of pieces ([`GpuGroup`]).
+    pub n_groups: u32,
     /// Frames in each pose's table.
     pub frames_per_pose: u32,
     /// Padding.
     pub _pad: u32,
 }
 const _: () = assert!(std::mem::size_of::<GpuLeanParams>() == 16);
+
+/// WGSL `Group` (shaders/lean.wgsl): the pieces `first..end` (in the kernel's order), whose end
+/// points P and S all come into their pieces' frames by the same two frames of a pose's table.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuGroup {
+    /// Index into a pose's frame table that takes P into its piece's frame, or `FIXED`.
+    pub frame_p: u32,
+    /// The same for S.
+    pub frame_s: u32,
+    /// The group's first piece.
+    pub first: u32,
+    /// One past its last piece.
+    pub end: u32,
+}
+const _: () = assert!(std::mem::size_of::<GpuGroup>() == 16);
 
 /// WGSL `Rigid` (shaders/lean.wgsl): a rigid transform x ↦ q x q* + t, the unit quaternion q
 /// as (x, y, z, w) and the translation t with w = 0.
@@ -184,7 +200,8 @@ impl From<&Frame> for GpuRigid {
     }
 }
 
-/// WGSL `Piece`: one straight segment or wrap of a line in the lean kernel, resident.
+/// WGSL `Piece`: one straight segment or wrap of a line in the lean kernel, resident; its
+/// frames are its [`GpuGroup`]'s.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPiece {
@@ -192,10 +209,11 @@ pub struct GpuPiece {
     pub kind: u32,
     /// Signed radius (0 for a straight segment).
     pub radius: f32,
-    /// Index into a pose's frame table: P's body in the piece's frame.
-    pub frame_p: u32,
-    /// S's body in the piece's frame.
-    pub frame_s: u32,
+    /// Where its answers go: the row of the (piece, pose) output arrays, the pieces in the
+    /// order of the lines.
+    pub slot: u32,
+    /// Padding.
+    pub _pad: u32,
     /// P in its body's frame, w = 0.
     pub p: [f32; 4],
     /// S in its body's frame, w = 0.

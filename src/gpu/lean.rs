@@ -1,17 +1,17 @@
 //! The lean batch kernel's host side (`shaders/lean.wgsl`): lengths and status of the lines of
 //! [`Line::closed_form`], nothing else. The lines stay resident as runs of pieces (a straight
-//! segment between points on two bodies, or a wrap over one sphere or cylinder), in a uniform
-//! buffer on a software adapter where they fit one, else in storage ([`LeanPieces`]); per chunk
-//! of poses the host uploads one table of rigid transforms per pose (every frame a piece needs
-//! its end points in, from the body frames), reads back one length and one status word per
-//! (pose, piece) and sums each line's pieces in f64, with its length between points fixed on
-//! one body, measured once. Two sets of buffers are in flight, as for the full kernel
+//! segment between points on two bodies, or a wrap over one sphere or cylinder), grouped by the
+//! frames their end points need, in uniform buffers where they fit one, else in storage
+//! ([`LeanPieces`]); per chunk of poses the host uploads one table of rigid transforms per pose
+//! (every frame a piece needs its end points in, from the body frames), reads back one length
+//! and one status word per (piece, pose) and sums each line's pieces in f64, with its length
+//! between points fixed on one body, measured once. Two sets of buffers are in flight, as for the full kernel
 //! ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms are wanted.
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
-use super::layout::{vec4, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
+use super::layout::{vec4, GpuGroup, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
 use super::shaders::{self, LeanPieces};
 use super::{GpuContext, InFlight};
 use crate::error::{Error, Result};
@@ -23,20 +23,22 @@ use nalgebra::Vector3;
 /// A frame fixed on a body: the body and the frame in the body's frame.
 type Placed = (usize, Frame);
 
-/// `frame_p` / `frame_s` of an end point given in the piece's frame already (`FIXED` in
-/// shaders/lean.wgsl): it sits on the body of the obstacle it wraps, or of the straight piece's
-/// P, so no transform is needed per pose.
+/// [`GpuGroup`]'s `frame_p` / `frame_s` for end points given in their pieces' frame already
+/// (`FIXED` in shaders/lean.wgsl): they sit on the body of the obstacle they wrap, or of the
+/// straight piece's P, so no transform is needed per pose.
 pub const FIXED: u32 = u32::MAX;
 
 /// The resident description of the lean lines and of their per-pose frame table.
 #[derive(Clone, Debug, Default)]
 pub struct LeanLines {
-    /// The pieces of each line.
+    /// The slots of each line's pieces (rows of the kernel's outputs).
     lines: Vec<std::ops::Range<usize>>,
     /// Each line's length between points fixed on one body, the same at every pose: its
     /// straight segments with both ends on one body, measured here once and not in the kernel.
     fixed: Vec<f64>,
+    /// The pieces in the kernel's order: group by group.
     pieces: Vec<GpuPiece>,
+    groups: Vec<GpuGroup>,
     /// Frames fixed on bodies that the table is built from, each placed once per pose.
     placed: Vec<Placed>,
     /// Table entry k is placed[y]⁻¹ ∘ placed[x], for (x, y) = table[k].
@@ -47,6 +49,8 @@ impl LeanLines {
     /// The pieces of `lines`, each of which must have a closed form.
     pub fn new(model: &Model, lines: &[Line]) -> Result<LeanLines> {
         let mut plan = LeanLines::default();
+        // The pieces in the order of the lines, with the two table entries each needs.
+        let mut by_slot: Vec<((u32, u32), GpuPiece)> = Vec::new();
         for line in lines {
             let form = line.closed_form(model).ok_or_else(|| {
                 Error::Gpu(format!(
@@ -54,7 +58,7 @@ impl LeanLines {
                     line.index_in_muscle, line.muscle
                 ))
             })?;
-            let (first, (fixed, moving)) = (plan.pieces.len(), form.split_fixed());
+            let (first, (fixed, moving)) = (by_slot.len(), form.split_fixed());
             for k in moving {
                 let ((body_p, p), (body_s, s)) = (form.points[k], form.points[k + 1]);
                 let wrap = form.wrap.filter(|&(after, _)| after == k).map(|(_, o)| &model.obstacles[o]);
@@ -76,10 +80,21 @@ impl LeanLines {
                     }
                 };
                 let ((frame_p, p), (frame_s, s)) = (end(body_p, p), end(body_s, s));
-                plan.pieces.push(GpuPiece { kind, radius: radius as f32, frame_p, frame_s, p: vec4(&p), s: vec4(&s) });
+                let slot = by_slot.len() as u32;
+                let piece = GpuPiece { kind, radius: radius as f32, slot, _pad: 0, p: vec4(&p), s: vec4(&s) };
+                by_slot.push(((frame_p, frame_s), piece));
             }
-            plan.lines.push(first..plan.pieces.len());
+            plan.lines.push(first..by_slot.len());
             plan.fixed.push(fixed);
+        }
+        // Grouped by their two frames, so that the kernel loads each frame of a pose once.
+        by_slot.sort_by_key(|&(frames, piece)| (frames, piece.slot));
+        for (k, &((frame_p, frame_s), piece)) in by_slot.iter().enumerate() {
+            match plan.groups.last_mut() {
+                Some(g) if (g.frame_p, g.frame_s) == (frame_p, frame_s) => g.end += 1,
+                _ => plan.groups.push(GpuGroup { frame_p, frame_s, first: k as u32, end: k as u32 + 1 }),
+            }
+            plan.pieces.push(piece);
         }
         Ok(plan)
     }
@@ -121,32 +136,37 @@ impl LeanLines {
     }
 
     /// Per (pose, line): its fixed length plus the sum of its pieces' lengths (f64), their
-    /// highest status and the union of their flags, from the kernel's answers per (pose,
-    /// piece), written straight into `out`. Returns the (pose, column) of every line whose sum
+    /// highest status and the union of their flags, from the kernel's answers per (piece,
+    /// pose), written straight into `out`. Returns the (pose, column) of every line whose sum
     /// is not finite (its status and flags are left unwritten there).
     fn write_lines(&self, lengths: &[f32], words: &[u32], out: LineOutputs<'_>) -> Vec<(usize, usize)> {
-        let n_pieces = self.pieces.len();
         let LineOutputs { n_lines, columns, lengths: out_lengths, status: out_status, flags: out_flags } = out;
         if self.lines.is_empty() || n_lines == 0 {
             return Vec::new();
         }
-        let poses = out_lengths
-            .par_chunks_mut(n_lines)
-            .zip(out_status.par_chunks_mut(n_lines))
-            .zip(out_flags.par_chunks_mut(n_lines))
+        let n_poses = out_lengths.len() / n_lines;
+        // Blocks of poses: the block of each row read and the block written stay in cache.
+        const BLOCK: usize = 256;
+        let blocks = out_lengths
+            .par_chunks_mut(BLOCK * n_lines)
+            .zip(out_status.par_chunks_mut(BLOCK * n_lines))
+            .zip(out_flags.par_chunks_mut(BLOCK * n_lines))
             .enumerate();
-        poses
-            .map(|(k, ((length, status), flags))| {
-                let (l, w) = (&lengths[k * n_pieces..(k + 1) * n_pieces], &words[k * n_pieces..(k + 1) * n_pieces]);
+        blocks
+            .map(|(b, ((length, status), flags))| {
                 let mut not_finite = Vec::new();
                 for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(columns) {
-                    length[c] = fixed + l[range.clone()].iter().map(|&x| x as f64).sum::<f64>();
-                    let word =
-                        w[range.clone()].iter().fold(0, |acc, &x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
-                    if length[c].is_finite() {
-                        (status[c], flags[c]) = ((word & 0xff) as u8, (word >> 8) as u8);
-                    } else {
-                        not_finite.push((k, c));
+                    for k in 0..length.len() / n_lines {
+                        let (pose, i) = (b * BLOCK + k, k * n_lines + c);
+                        let at = |slot: usize| slot * n_poses + pose;
+                        length[i] = fixed + range.clone().map(|j| lengths[at(j)] as f64).sum::<f64>();
+                        let word = range.clone().map(|j| words[at(j)]);
+                        let word = word.fold(0, |acc, x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
+                        if length[i].is_finite() {
+                            (status[i], flags[i]) = ((word & 0xff) as u8, (word >> 8) as u8);
+                        } else {
+                            not_finite.push((pose, c));
+                        }
                     }
                 }
                 not_finite
@@ -212,37 +232,35 @@ impl LeanRunner {
         let (per_pose, n_pieces) = (plan.frames_per_pose(), plan.pieces.len().max(1));
         let binding = ctx.max_storage_binding();
         let per_pose_bytes = ((per_pose * std::mem::size_of::<GpuRigid>()).max(n_pieces * 4)) as u64;
-        let by_dispatch =
-            (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_pieces;
+        let by_dispatch = (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64);
         let max_poses = max_poses.min((binding / per_pose_bytes.max(1)) as usize).min(by_dispatch).max(1);
         let piece_bytes = (n_pieces * std::mem::size_of::<GpuPiece>()) as u64;
-        if piece_bytes.max(per_pose_bytes) > binding {
+        let group_bytes = (plan.groups.len() * std::mem::size_of::<GpuGroup>()) as u64;
+        if piece_bytes.max(group_bytes).max(per_pose_bytes) > binding {
             return Err(Error::Gpu(format!(
-                "{n_pieces} pieces and {per_pose} frames a pose do not fit one storage binding of {binding} bytes"
+                "{n_pieces} pieces in {} groups and {per_pose} frames a pose do not fit one storage binding of \
+                 {binding} bytes",
+                plan.groups.len()
             )));
         }
-        let storage = |label: &str, contents: &[u8]| {
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: wgpu::BufferUsages::STORAGE,
-            })
-        };
         // Bindings may not be empty.
-        let no_piece = [GpuPiece::default()];
+        let (no_piece, no_group) = ([GpuPiece::default()], [GpuGroup::default()]);
         let pieces = if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] };
-        let in_uniform = ctx.adapter.is_software()
-            && std::mem::size_of_val(pieces) as u64 <= ctx.limits.max_uniform_buffer_binding_size;
-        let (pieces_buf, piece_binding) = if in_uniform {
-            let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("lean pieces"),
-                contents: bytemuck::cast_slice(pieces),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            (buffer, LeanPieces::Uniform(pieces.len()))
-        } else {
-            (storage("lean pieces", bytemuck::cast_slice(pieces)), LeanPieces::Storage)
+        let groups = if plan.groups.is_empty() { &no_group } else { &plan.groups[..] };
+        let fits = |bytes: usize| bytes as u64 <= ctx.limits.max_uniform_buffer_binding_size;
+        let piece_binding = match fits(std::mem::size_of_val(pieces)) && fits(std::mem::size_of_val(groups)) {
+            true => LeanPieces::Uniform { pieces: pieces.len(), groups: groups.len() },
+            false => LeanPieces::Storage,
         };
+        let usage = match piece_binding {
+            LeanPieces::Uniform { .. } => wgpu::BufferUsages::UNIFORM,
+            LeanPieces::Storage => wgpu::BufferUsages::STORAGE,
+        };
+        let resident = |label: &str, contents: &[u8]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let pieces_buf = resident("lean pieces", bytemuck::cast_slice(pieces));
+        let groups_buf = resident("lean groups", bytemuck::cast_slice(groups));
         let pipeline = ctx.pipeline(&shaders::lean(piece_binding), "evaluate_lean")?;
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -275,6 +293,7 @@ impl LeanRunner {
                     wgpu::BindGroupEntry { binding: 2, resource: frames.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 3, resource: length.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 4, resource: status.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 5, resource: groups_buf.as_entire_binding() },
                 ],
             });
             Slot { params, frames, length, status, read_length, read_status, bind }
@@ -297,8 +316,8 @@ impl LeanRunner {
         self.plan.frames_per_pose()
     }
 
-    /// Where the kernel reads its pieces from: a uniform buffer on a software adapter when they
-    /// fit one, else a storage buffer ([`LeanPieces`]).
+    /// Where the kernel reads its pieces and groups from: uniform buffers when they fit one,
+    /// else storage buffers ([`LeanPieces`]).
     pub fn piece_binding(&self) -> LeanPieces {
         self.piece_binding
     }
@@ -307,11 +326,11 @@ impl LeanRunner {
     fn dispatch(&self, ctx: &GpuContext, n_poses: usize) -> ((u32, u32), GpuLeanParams) {
         let params = GpuLeanParams {
             n_poses: n_poses as u32,
-            n_pieces: self.plan.pieces.len() as u32,
+            n_groups: self.plan.groups.len() as u32,
             frames_per_pose: self.plan.frames_per_pose() as u32,
             _pad: 0,
         };
-        (ctx.dispatch_size(n_poses * self.plan.pieces.len()), params)
+        (ctx.dispatch_size(n_poses), params)
     }
 
     /// Builds the frame tables of a chunk of `n_poses` poses (`poses`: row-major, one value per

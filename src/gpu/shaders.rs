@@ -41,36 +41,43 @@ pub fn batch() -> Kernel {
     Kernel { name: "batch", source: assemble(BATCH), entry_points: &["evaluate"] }
 }
 
-/// How shaders/lean.wgsl declares its pieces: a storage array of any length.
+/// How shaders/lean.wgsl declares its pieces and their groups: storage arrays of any length.
 const LEAN_PIECES_IN_STORAGE: &str = "@group(0) @binding(1) var<storage, read> pieces: array<Piece>;";
+const LEAN_GROUPS_IN_STORAGE: &str = "@group(0) @binding(5) var<storage, read> groups: array<Group>;";
 
-/// Where the lean kernel reads its pieces from.
+/// Where the lean kernel reads its pieces and their groups from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LeanPieces {
-    /// A storage buffer (the declaration in shaders/lean.wgsl).
+    /// Storage buffers (the declarations in shaders/lean.wgsl).
     Storage,
-    /// A uniform buffer of exactly this many pieces (at least one). On llvmpipe a storage load
-    /// is a loop over the lanes with a branch per lane and per component, where a uniform load
-    /// at per-lane addresses is one gather: the lean kernel runs about a quarter faster there
-    /// with its pieces in a uniform buffer. On hardware a uniform (constant) buffer read at a
-    /// different address by each lane can be serialised, so there the pieces stay in storage.
-    Uniform(usize),
+    /// Uniform buffers of exactly this many pieces and groups (at least one each). Every
+    /// invocation reads the same piece at once: on hardware a broadcast from the constant
+    /// cache; on llvmpipe one gather a field, where a storage load is a loop over the lanes
+    /// with a branch per lane and per component.
+    Uniform {
+        /// Pieces in the array.
+        pieces: usize,
+        /// Groups in the array.
+        groups: usize,
+    },
 }
 
 /// The lean batch kernel (lengths and status only): the shared types and its own file, with
-/// its pieces read from `pieces`.
+/// its pieces and groups read from `pieces`.
 pub fn lean(pieces: LeanPieces) -> Kernel {
     let mut source = [COMMON, LEAN].join("\n");
-    if let LeanPieces::Uniform(n) = pieces {
-        let uniform = format!("@group(0) @binding(1) var<uniform> pieces: array<Piece, {n}>;");
+    if let LeanPieces::Uniform { pieces, groups } = pieces {
+        let uniform = format!("@group(0) @binding(1) var<uniform> pieces: array<Piece, {pieces}>;");
         source = source.replacen(LEAN_PIECES_IN_STORAGE, &uniform, 1);
+        let uniform = format!("@group(0) @binding(5) var<uniform> groups: array<Group, {groups}>;");
+        source = source.replacen(LEAN_GROUPS_IN_STORAGE, &uniform, 1);
     }
     Kernel { name: "lean", source, entry_points: &["evaluate_lean"] }
 }
 
 /// Every kernel, for the tests that compile and reflect them all.
 pub fn all() -> Vec<Kernel> {
-    vec![cases(), batch(), lean(LeanPieces::Storage), lean(LeanPieces::Uniform(3))]
+    vec![cases(), batch(), lean(LeanPieces::Storage), lean(LeanPieces::Uniform { pieces: 3, groups: 2 })]
 }
 
 #[cfg(test)]
@@ -78,10 +85,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_uniform_lean_kernel_declares_its_pieces_uniform() {
-        let uniform = lean(LeanPieces::Uniform(5)).source;
+    fn the_uniform_lean_kernel_declares_its_pieces_and_groups_uniform() {
+        let uniform = lean(LeanPieces::Uniform { pieces: 5, groups: 2 }).source;
         assert!(uniform.contains("var<uniform> pieces: array<Piece, 5>;"));
-        assert!(!uniform.contains(LEAN_PIECES_IN_STORAGE));
-        assert!(lean(LeanPieces::Storage).source.contains(LEAN_PIECES_IN_STORAGE));
+        assert!(uniform.contains("var<uniform> groups: array<Group, 2>;"));
+        assert!(!uniform.contains(LEAN_PIECES_IN_STORAGE) && !uniform.contains(LEAN_GROUPS_IN_STORAGE));
+        let storage = lean(LeanPieces::Storage).source;
+        assert!(storage.contains(LEAN_PIECES_IN_STORAGE) && storage.contains(LEAN_GROUPS_IN_STORAGE));
     }
 }

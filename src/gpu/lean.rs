@@ -145,7 +145,8 @@ impl LeanLines {
             return Vec::new();
         }
         let n_poses = out_lengths.len() / n_lines;
-        // Blocks of poses: the block of each row read and the block written stay in cache.
+        // Blocks of poses: each line's sums over a block are made along the kernel's rows,
+        // then written into the block's (pose, line) rows, which stay in cache.
         const BLOCK: usize = 256;
         let blocks = out_lengths
             .par_chunks_mut(BLOCK * n_lines)
@@ -154,18 +155,28 @@ impl LeanLines {
             .enumerate();
         blocks
             .map(|(b, ((length, status), flags))| {
+                let (first, n) = (b * BLOCK, length.len() / n_lines);
+                let (mut sum, mut word) = ([0.0f64; BLOCK], [0u32; BLOCK]);
                 let mut not_finite = Vec::new();
                 for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(columns) {
-                    for k in 0..length.len() / n_lines {
-                        let (pose, i) = (b * BLOCK + k, k * n_lines + c);
-                        let at = |slot: usize| slot * n_poses + pose;
-                        length[i] = fixed + range.clone().map(|j| lengths[at(j)] as f64).sum::<f64>();
-                        let word = range.clone().map(|j| words[at(j)]);
-                        let word = word.fold(0, |acc, x| (acc & 0xff).max(x & 0xff) | ((acc | x) & 0xff00));
-                        if length[i].is_finite() {
-                            (status[i], flags[i]) = ((word & 0xff) as u8, (word >> 8) as u8);
+                    sum[..n].fill(fixed);
+                    word[..n].fill(0);
+                    for j in range.clone() {
+                        let row = j * n_poses + first..j * n_poses + first + n;
+                        for ((s, w), (&l, &x)) in
+                            sum.iter_mut().zip(&mut word).zip(lengths[row.clone()].iter().zip(&words[row]))
+                        {
+                            *s += l as f64;
+                            *w = (*w & 0xff).max(x & 0xff) | ((*w | x) & 0xff00);
+                        }
+                    }
+                    for (k, (&s, &w)) in sum[..n].iter().zip(&word[..n]).enumerate() {
+                        let i = k * n_lines + c;
+                        length[i] = s;
+                        if s.is_finite() {
+                            (status[i], flags[i]) = ((w & 0xff) as u8, (w >> 8) as u8);
                         } else {
-                            not_finite.push((pose, c));
+                            not_finite.push((first + k, c));
                         }
                     }
                 }

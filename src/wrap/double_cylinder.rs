@@ -364,13 +364,14 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
                 Some(pass) => (!pass.v.active(), !pass.u.active()),
                 None => (true, true),
             };
-            let candidates = [(try_v, single_v(), [false, true]), (try_u, single_u(), [true, false])];
+            // Each single cylinder is solved only where it is tried.
+            let candidates = [(try_v.then(single_v), [false, true]), (try_u.then(single_u), [true, false])];
             let best = candidates
                 .into_iter()
-                .filter(|(tried, w, _)| *tried && w.status == Status::Wrapped)
-                .min_by(|a, b| a.1.length.total_cmp(&b.1.length));
+                .filter_map(|(w, active)| w.filter(|w| w.status == Status::Wrapped).map(|w| (w, active)))
+                .min_by(|a, b| a.0.length.total_cmp(&b.0.length));
             match best {
-                Some((_, mut w, active)) => {
+                Some((mut w, active)) => {
                     w.active = Some(active);
                     w
                 }

@@ -38,20 +38,18 @@ struct Rigid {
     t: vec4<f32>,
 }
 
-// The pieces first..end, whose end points come into their frames by the same two frames.
+// The pieces from the previous group's end to this one's: one kind, and end points that come
+// into their frames by the same two frames.
 struct Group {
     frame_p: u32,       // index into a pose's table: P's body in the pieces' frames, or FIXED
     frame_s: u32,       // S's body in the pieces' frames, or FIXED
-    first: u32,
+    kind: u32,          // KIND_NONE, KIND_SPHERE, KIND_CYLINDER
     end: u32,
 }
 
+// A piece's answers go to the row of the outputs that is its index.
 struct Piece {
-    kind: u32,          // KIND_NONE, KIND_SPHERE, KIND_CYLINDER
-    radius: f32,        // signed for the cylinder
-    slot: u32,          // its row of the outputs
-    _pad: u32,
-    p: vec4<f32>,       // P in its body's frame; w unused
+    p: vec4<f32>,       // P in its body's frame; w the radius, signed for the cylinder
     s: vec4<f32>,       // S in its body's frame; w unused
 }
 
@@ -139,6 +137,7 @@ fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
         return;
     }
     let t = pose * params.frames_per_pose;
+    var k = 0u;
     for (var g = 0u; g < params.n_groups; g++) {
         let group = groups[g];
         // An end point on the pieces' own body comes in their frame already (FIXED).
@@ -150,7 +149,7 @@ fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
         if (group.frame_s != FIXED) {
             to_s = frames[t + group.frame_s];
         }
-        for (var k = group.first; k < group.end; k++) {
+        for (; k < group.end; k++) {
             let piece = pieces[k];
             var p = piece.p.xyz;
             if (group.frame_p != FIXED) {
@@ -160,8 +159,8 @@ fn evaluate_lean(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
             if (group.frame_s != FIXED) {
                 s = apply(to_s, s);
             }
-            let out = lean_piece(piece.kind, piece.radius, p, s);
-            let i = piece.slot * params.n_poses + pose;
+            let out = lean_piece(group.kind, piece.p.w, p, s);
+            let i = k * params.n_poses + pose;
             out_length[i] = out.length;
             out_status[i] = out.word;
         }

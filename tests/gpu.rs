@@ -100,24 +100,14 @@ fn wgsl_structs_match_their_rust_twins() {
             ],
         ),
         ("Rigid", size_of::<GpuRigid>(), vec![("q", offset_of!(GpuRigid, q)), ("t", offset_of!(GpuRigid, t))]),
-        (
-            "Piece",
-            size_of::<GpuPiece>(),
-            vec![
-                ("kind", offset_of!(GpuPiece, kind)),
-                ("radius", offset_of!(GpuPiece, radius)),
-                ("slot", offset_of!(GpuPiece, slot)),
-                ("p", offset_of!(GpuPiece, p)),
-                ("s", offset_of!(GpuPiece, s)),
-            ],
-        ),
+        ("Piece", size_of::<GpuPiece>(), vec![("p", offset_of!(GpuPiece, p)), ("s", offset_of!(GpuPiece, s))]),
         (
             "Group",
             size_of::<GpuGroup>(),
             vec![
                 ("frame_p", offset_of!(GpuGroup, frame_p)),
                 ("frame_s", offset_of!(GpuGroup, frame_s)),
-                ("first", offset_of!(GpuGroup, first)),
+                ("kind", offset_of!(GpuGroup, kind)),
                 ("end", offset_of!(GpuGroup, end)),
             ],
         ),
@@ -453,7 +443,7 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
 /// As [`lean_kernel_matches_the_cpu_line_by_line`], with more pieces than a uniform buffer holds:
 /// the kernel then reads them and their groups from storage.
 /// Four in five of the twin model's random lines wrap an obstacle, a piece each at least, so
-/// twice as many lines as a uniform binding holds pieces (1365 on lavapipe) are enough.
+/// twice as many lines as a uniform binding holds pieces (2048 on lavapipe) are enough.
 #[test]
 fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_with_its_pieces_in_storage") else { return };

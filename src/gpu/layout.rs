@@ -164,8 +164,9 @@ pub struct GpuLeanParams {
 }
 const _: () = assert!(std::mem::size_of::<GpuLeanParams>() == 16);
 
-/// WGSL `Group` (shaders/lean.wgsl): the pieces `first..end` (in the kernel's order), whose end
-/// points P and S all come into their pieces' frames by the same two frames of a pose's table.
+/// WGSL `Group` (shaders/lean.wgsl): the pieces from the previous group's `end` to its own (in
+/// the kernel's order), all of one kind, whose end points P and S come into their pieces'
+/// frames by the same two frames of a pose's table.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct GpuGroup {
@@ -173,8 +174,8 @@ pub struct GpuGroup {
     pub frame_p: u32,
     /// The same for S.
     pub frame_s: u32,
-    /// The group's first piece.
-    pub first: u32,
+    /// `KIND_*` of its pieces.
+    pub kind: u32,
     /// One past its last piece.
     pub end: u32,
 }
@@ -200,23 +201,15 @@ impl From<&Frame> for GpuRigid {
     }
 }
 
-/// WGSL `Piece`: one straight segment or wrap of a line in the lean kernel, resident; its
-/// frames are its [`GpuGroup`]'s.
+/// WGSL `Piece`: one straight segment or wrap of a line in the lean kernel, resident; its kind
+/// and frames are its [`GpuGroup`]'s, and its answers go to the row of the (piece, pose) output
+/// arrays that is its place in the kernel's order.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPiece {
-    /// `KIND_*`.
-    pub kind: u32,
-    /// Signed radius (0 for a straight segment).
-    pub radius: f32,
-    /// Where its answers go: the row of the (piece, pose) output arrays, the pieces in the
-    /// order of the lines.
-    pub slot: u32,
-    /// Padding.
-    pub _pad: u32,
-    /// P in its body's frame, w = 0.
+    /// P in its body's frame, and w the signed radius (0 for a straight segment).
     pub p: [f32; 4],
     /// S in its body's frame, w = 0.
     pub s: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuPiece>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuPiece>() == 32);

@@ -31,8 +31,11 @@ pub const FIXED: u32 = u32::MAX;
 /// The resident description of the lean lines and of their per-pose frame table.
 #[derive(Clone, Debug, Default)]
 pub struct LeanLines {
-    /// The slots of each line's pieces (rows of the kernel's outputs).
+    /// The slots of each line's pieces, which [`LeanLines::rows`] takes to rows of the
+    /// kernel's outputs.
     lines: Vec<std::ops::Range<usize>>,
+    /// The row of the kernel's outputs (the place in `pieces`) of each slot.
+    rows: Vec<usize>,
     /// Each line's length between points fixed on one body, the same at every pose: its
     /// straight segments with both ends on one body, measured here once and not in the kernel.
     fixed: Vec<f64>,
@@ -49,8 +52,9 @@ impl LeanLines {
     /// The pieces of `lines`, each of which must have a closed form.
     pub fn new(model: &Model, lines: &[Line]) -> Result<LeanLines> {
         let mut plan = LeanLines::default();
-        // The pieces in the order of the lines, with the two table entries each needs.
-        let mut by_slot: Vec<((u32, u32), GpuPiece)> = Vec::new();
+        // The pieces in the order of the lines (their slots), each with its group's key: the two
+        // table entries it needs and its kind.
+        let mut by_slot: Vec<((u32, u32, u32), GpuPiece)> = Vec::new();
         for line in lines {
             let form = line.closed_form(model).ok_or_else(|| {
                 Error::Gpu(format!(
@@ -80,21 +84,25 @@ impl LeanLines {
                     }
                 };
                 let ((frame_p, p), (frame_s, s)) = (end(body_p, p), end(body_s, s));
-                let slot = by_slot.len() as u32;
-                let piece = GpuPiece { kind, radius: radius as f32, slot, _pad: 0, p: vec4(&p), s: vec4(&s) };
-                by_slot.push(((frame_p, frame_s), piece));
+                let piece = GpuPiece { p: [p.x as f32, p.y as f32, p.z as f32, radius as f32], s: vec4(&s) };
+                by_slot.push(((frame_p, frame_s, kind), piece));
             }
             plan.lines.push(first..by_slot.len());
             plan.fixed.push(fixed);
         }
-        // Grouped by their two frames, so that the kernel loads each frame of a pose once.
-        by_slot.sort_by_key(|&(frames, piece)| (frames, piece.slot));
-        for (k, &((frame_p, frame_s), piece)) in by_slot.iter().enumerate() {
+        // Grouped by their frames and kind, so that the kernel loads each frame of a pose once
+        // and its pieces hold nothing a whole group shares.
+        let mut order: Vec<usize> = (0..by_slot.len()).collect();
+        order.sort_by_key(|&slot| (by_slot[slot].0, slot));
+        plan.rows = vec![0; by_slot.len()];
+        for (row, &slot) in order.iter().enumerate() {
+            let ((frame_p, frame_s, kind), piece) = by_slot[slot];
             match plan.groups.last_mut() {
-                Some(g) if (g.frame_p, g.frame_s) == (frame_p, frame_s) => g.end += 1,
-                _ => plan.groups.push(GpuGroup { frame_p, frame_s, first: k as u32, end: k as u32 + 1 }),
+                Some(g) if (g.frame_p, g.frame_s, g.kind) == (frame_p, frame_s, kind) => g.end += 1,
+                _ => plan.groups.push(GpuGroup { frame_p, frame_s, kind, end: row as u32 + 1 }),
             }
             plan.pieces.push(piece);
+            plan.rows[slot] = row;
         }
         Ok(plan)
     }
@@ -162,7 +170,7 @@ impl LeanLines {
                     sum[..n].fill(fixed);
                     word[..n].fill(0);
                     for j in range.clone() {
-                        let row = j * n_poses + first..j * n_poses + first + n;
+                        let row = self.rows[j] * n_poses + first..self.rows[j] * n_poses + first + n;
                         for ((s, w), (&l, &x)) in
                             sum.iter_mut().zip(&mut word).zip(lengths[row.clone()].iter().zip(&words[row]))
                         {

@@ -31,11 +31,13 @@ struct LeanParams {
     _pad0: u32,
 }
 
-// A rigid transform x ↦ q x q* + t: a unit quaternion q (vector part xyz, scalar w) and a
-// translation t (w unused), 7 floats a frame to load rather than a matrix's 12.
+// A rigid transform x ↦ A x + t: the rows of the 3 × 4 matrix [A | t]. A pose loads each of
+// its frames once for a whole group of pieces, so the matrix's 12 floats cost little there, and
+// it applies with fewer operations than a quaternion.
 struct Rigid {
-    q: vec4<f32>,
-    t: vec4<f32>,
+    x: vec4<f32>,
+    y: vec4<f32>,
+    z: vec4<f32>,
 }
 
 // The pieces from the previous group's end to this one's: one kind, and end points that come
@@ -69,9 +71,8 @@ struct PieceOut {
     word: u32,
 }
 
-fn apply(f: Rigid, x: vec3<f32>) -> vec3<f32> {
-    let u = 2.0 * cross(f.q.xyz, x);
-    return x + f.q.w * u + cross(f.q.xyz, u) + f.t.xyz;
+fn apply(f: Rigid, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(f.x.xyz, p), dot(f.y.xyz, p), dot(f.z.xyz, p)) + vec3<f32>(f.x.w, f.y.w, f.z.w);
 }
 
 // atan(y / x) in [0, π] for y ≥ 0 (0 when both are 0), branch-free: Cephes' atanf on the ratio

@@ -99,7 +99,11 @@ fn wgsl_structs_match_their_rust_twins() {
                 ("frames_per_pose", offset_of!(GpuLeanParams, frames_per_pose)),
             ],
         ),
-        ("Rigid", size_of::<GpuRigid>(), vec![("q", offset_of!(GpuRigid, q)), ("t", offset_of!(GpuRigid, t))]),
+        (
+            "Rigid",
+            size_of::<GpuRigid>(),
+            vec![("x", offset_of!(GpuRigid, x)), ("y", offset_of!(GpuRigid, y)), ("z", offset_of!(GpuRigid, z))],
+        ),
         ("Piece", size_of::<GpuPiece>(), vec![("p", offset_of!(GpuPiece, p)), ("s", offset_of!(GpuPiece, s))]),
         (
             "Group",

@@ -4,7 +4,7 @@
 //! reflects the shaders with naga and checks every size and member offset against these.
 
 use bytemuck::{Pod, Zeroable};
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 use crate::frame::Frame;
 
@@ -181,23 +181,26 @@ pub struct GpuGroup {
 }
 const _: () = assert!(std::mem::size_of::<GpuGroup>() == 16);
 
-/// WGSL `Rigid` (shaders/lean.wgsl): a rigid transform x ↦ q x q* + t, the unit quaternion q
-/// as (x, y, z, w) and the translation t with w = 0.
+/// WGSL `Rigid` (shaders/lean.wgsl): a rigid transform x ↦ A x + t as the three rows of the
+/// 3 × 4 matrix [A | t].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuRigid {
-    /// Unit quaternion, vector part first.
-    pub q: [f32; 4],
-    /// Translation, w = 0.
-    pub t: [f32; 4],
+    /// First row of A, and t's x.
+    pub x: [f32; 4],
+    /// Second row of A, and t's y.
+    pub y: [f32; 4],
+    /// Third row of A, and t's z.
+    pub z: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuRigid>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuRigid>() == 48);
 
 impl From<&Frame> for GpuRigid {
-    /// `f`'s axes must be orthonormal (every [`Frame`] is).
+    /// The map from `f`'s coordinates to its parent's.
     fn from(f: &Frame) -> GpuRigid {
-        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(f.axes));
-        GpuRigid { q: [q.i as f32, q.j as f32, q.k as f32, q.w as f32], t: vec4(&f.origin) }
+        let (a, t) = (&f.axes, &f.origin);
+        let row = |i: usize| [a[(i, 0)] as f32, a[(i, 1)] as f32, a[(i, 2)] as f32, t[i] as f32];
+        GpuRigid { x: row(0), y: row(1), z: row(2) }
     }
 }
 

@@ -337,6 +337,41 @@ fn the_gl_backend_runs_a_kernel_too() {
     assert!((out[0].length as f64 - w.length).abs() < 1e-5 * w.length, "{} vs {}", out[0].length, w.length);
 }
 
+/// The lean kernel where its output buffers cannot be mapped (every hardware adapter, and
+/// llvmpipe's GL here): its answers are copied into buffers that can, and read from there. On
+/// lavapipe they are read where the kernel wrote them, so this is the test of the copy.
+#[test]
+fn the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map() {
+    use musclewrap::eval::evaluate_cpu;
+    use musclewrap::gpu::lean::{LeanRunner, LineOutputs};
+    let test = "the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map";
+    let Some(ctx) = gpu_of(BackendChoice::Gl, test) else { return };
+    assert!(!ctx.maps_storage(), "{} maps its storage buffers: the copy is not tested", ctx.adapter);
+    let m = musclewrap::model::file::from_str(&lean_twin_model(7, 60), "lean twin").unwrap();
+    let lines = m.lines();
+    let poses: Vec<f64> =
+        (0..40).flat_map(|k| [(k as f64 * 9.0 - 180.0).to_radians(), (k as f64 * 4.0 - 80.0).to_radians()]).collect();
+    let n_poses = poses.len() / 2;
+    let mut runner = LeanRunner::new(&ctx, &m, &lines, n_poses).unwrap();
+    runner.start(&ctx, &m, &poses, n_poses).unwrap();
+    let n = n_poses * lines.len();
+    let (mut lengths, mut status, mut flags) = (vec![f64::NAN; n], vec![0; n], vec![0; n]);
+    let columns: Vec<usize> = (0..lines.len()).collect();
+    let out = LineOutputs {
+        n_lines: lines.len(),
+        columns: &columns,
+        lengths: &mut lengths,
+        status: &mut status,
+        flags: &mut flags,
+    };
+    let finished = runner.finish_into(&ctx, out).unwrap().expect("a chunk was in flight");
+    assert_eq!((finished.n_poses, finished.not_finite.len()), (n_poses, 0));
+    let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);
+    for (i, (&l, &r)) in lengths.iter().zip(&reference.lengths).enumerate() {
+        assert!((l - r).abs() <= length_tol(r, 4.0), "eval {i}: {l} vs {r}");
+    }
+}
+
 /// A model of seeded random lines over every kind the lean kernel takes: spheres and cylinders
 /// of either sign on three bodies (two hinges), straight lines, via points before and after
 /// the obstacle, and degenerate ones (an end point on the surface, P = S); `n` random lines.

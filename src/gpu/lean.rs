@@ -227,9 +227,17 @@ struct Slot {
     frames: wgpu::Buffer,
     length: wgpu::Buffer,
     status: wgpu::Buffer,
-    read_length: wgpu::Buffer,
-    read_status: wgpu::Buffer,
+    /// Buffers the lengths and status are copied into to be read, unless the device maps
+    /// `length` and `status` themselves ([`GpuContext::maps_storage`]).
+    read: Option<[wgpu::Buffer; 2]>,
     bind: wgpu::BindGroup,
+}
+
+impl Slot {
+    /// The buffers the answers are read from.
+    fn readable(&self) -> [&wgpu::Buffer; 2] {
+        self.read.as_ref().map_or([&self.length, &self.status], |[l, s]| [l, s])
+    }
 }
 
 /// The resident lean lines and two buffer sets for the lean kernel.
@@ -290,7 +298,10 @@ impl LeanRunner {
             })
         };
         let evals = (max_poses * n_pieces) as u64;
-        let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let out = match ctx.maps_storage() {
+            true => wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::MAP_READ,
+            false => wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        };
         let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let make_slot = |k: usize| {
             let params = buffer("lean params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
@@ -301,8 +312,8 @@ impl LeanRunner {
             );
             let length = buffer("lean lengths", evals * 4, out);
             let status = buffer("lean status", evals * 4, out);
-            let read_length = buffer("lean read lengths", evals * 4, read);
-            let read_status = buffer("lean read status", evals * 4, read);
+            let read = (!ctx.maps_storage())
+                .then(|| [buffer("lean read lengths", evals * 4, read), buffer("lean read status", evals * 4, read)]);
             let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(if k == 0 { "lean 0" } else { "lean 1" }),
                 layout: &pipeline.get_bind_group_layout(0),
@@ -315,7 +326,7 @@ impl LeanRunner {
                     wgpu::BindGroupEntry { binding: 5, resource: groups_buf.as_entire_binding() },
                 ],
             });
-            Slot { params, frames, length, status, read_length, read_status, bind }
+            Slot { params, frames, length, status, read, bind }
         };
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let slots = InFlight::new(make_slot(0), make_slot(1));
@@ -381,10 +392,12 @@ impl LeanRunner {
         ctx.queue.write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
         ctx.queue.write_buffer(&slot.frames, 0, bytemuck::cast_slice(&self.table));
         let evals = (n_poses * self.plan.pieces.len()) as u64;
-        let copies = [(&slot.length, &slot.read_length, evals * 4), (&slot.status, &slot.read_status, evals * 4)];
+        let copies: Vec<_> = match &slot.read {
+            Some([l, s]) if evals > 0 => vec![(&slot.length, l, evals * 4), (&slot.status, s, evals * 4)],
+            _ => Vec::new(),
+        };
         let groups = (evals > 0).then_some((x, y));
-        let index =
-            ctx.submit_dispatch("lean", &self.pipeline, &slot.bind, groups, if evals > 0 { &copies } else { &[] });
+        let index = ctx.submit_dispatch("lean", &self.pipeline, &slot.bind, groups, &copies);
         self.slots.started(n_poses, index);
         Ok(())
     }
@@ -434,17 +447,16 @@ impl LeanRunner {
             return Ok(None);
         };
         let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
-        let plan = &self.plan;
-        let not_finite =
-            ctx.with_mapped(&[(&slot.read_length, bytes), (&slot.read_status, bytes)], Some(index), |data| {
-                // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
-                match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
-                    // No piece for the kernel: every line is fixed on one body.
-                    _ if bytes == 0 => Ok(plan.write_lines(&[], &[], out)),
-                    (Ok(lengths), Ok(words)) => Ok(plan.write_lines(lengths, words, out)),
-                    _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
-                }
-            })??;
+        let (plan, [length, status]) = (&self.plan, slot.readable());
+        let not_finite = ctx.with_mapped(&[(length, bytes), (status, bytes)], Some(index), |data| {
+            // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
+            match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
+                // No piece for the kernel: every line is fixed on one body.
+                _ if bytes == 0 => Ok(plan.write_lines(&[], &[], out)),
+                (Ok(lengths), Ok(words)) => Ok(plan.write_lines(lengths, words, out)),
+                _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
+            }
+        })??;
         Ok(Some(Finished { n_poses, not_finite }))
     }
 }

@@ -149,13 +149,21 @@ impl GpuContext {
             return Ok(None);
         };
         let limits = adapter.limits();
+        // A software adapter's buffers are host memory already: its kernels' output buffers
+        // can be mapped and read where they were written, with no copy into a buffer to read.
+        let summary = AdapterSummary::of(&adapter.get_info());
+        let features = match summary.is_software() {
+            true => adapter.features() & wgpu::Features::MAPPABLE_PRIMARY_BUFFERS,
+            false => wgpu::Features::empty(),
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("musclewrap"),
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", adapter.get_info().name)))?;
-        Ok(Some(GpuContext { device, queue, adapter: AdapterSummary::of(&adapter.get_info()), limits }))
+        Ok(Some(GpuContext { device, queue, adapter: summary, limits }))
     }
 
     /// [`GpuContext::open`] with the choice of `MUSCLEWRAP_BACKEND`.
@@ -196,6 +204,12 @@ impl GpuContext {
         let x = groups.min(max);
         let y = groups.div_ceil(x);
         (x as u32, y as u32)
+    }
+
+    /// Whether a storage buffer may also be mapped for reading (a software adapter's, where
+    /// wgpu's `MAPPABLE_PRIMARY_BUFFERS` is on), so that results need no copy to be read.
+    pub fn maps_storage(&self) -> bool {
+        self.device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
     }
 
     /// Submits one dispatch of `pipeline` over `groups` (x, y) workgroups with bind group 0 =

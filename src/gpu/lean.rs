@@ -5,8 +5,9 @@
 //! ([`LeanPieces`]); per chunk of poses the host uploads one table of rigid transforms per pose
 //! (every frame a piece needs its end points in, from the body frames), reads back one length
 //! and one status word per (piece, pose) and sums each line's pieces in f64, with its length
-//! between points fixed on one body, measured once. Two sets of buffers are in flight, as for the full kernel
-//! ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms are wanted.
+//! between points fixed on one body, measured once. Two sets of buffers are in flight, as for
+//! the full kernel ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms
+//! are wanted.
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;

@@ -310,6 +310,11 @@ struct Group {
 #[derive(Clone, Debug, Default)]
 pub struct LeanPlan {
     lines: Vec<LeanLine>,
+    /// Per kind, the lines that are one wrap and straight pieces fixed on one body, as (line,
+    /// entry, fixed length), in the order of their entries: most lines, whose answers are the
+    /// wrap's plus a constant. [`LeanPlan::others`] indexes the rest of `lines`.
+    bare: [Vec<(usize, usize, f64)>; 2],
+    others: Vec<usize>,
     /// (body, frame on the body) of each obstacle the lean lines wrap.
     obstacles: Vec<(usize, Frame)>,
     /// (body, index into `obstacles`): the body's frame in the obstacle's, once per pose.
@@ -394,6 +399,17 @@ impl LeanPlan {
             }
             plan.groups.push(Group { kind, pairs, entries: start..next[k] });
         }
+        for (i, ll) in plan.lines.iter().enumerate() {
+            match ll.wrap {
+                Some((_, kind, entry)) if ll.segments.is_empty() => {
+                    plan.bare[kind as usize].push((ll.line, entry, ll.fixed))
+                }
+                _ => plan.others.push(i),
+            }
+        }
+        for bare in &mut plan.bare {
+            bare.sort_by_key(|&(_, entry, _)| entry);
+        }
         (plan, rest)
     }
 
@@ -430,7 +446,14 @@ impl LeanPlan {
         }
         sphere_lengths(&scratch.points[0], &mut scratch.out[0]);
         cylinder_lengths(&scratch.points[1], &mut scratch.out[1]);
-        for ll in &self.lines {
+        let pierces = |code: u8| if code & PIERCES != 0 { flags::PIERCES } else { 0 };
+        for (bare, out) in self.bare.iter().zip(&scratch.out) {
+            for &(line, entry, fixed) in bare {
+                let code = out.code[entry];
+                put(line, fixed + out.length[entry], code & 3, pierces(code));
+            }
+        }
+        for ll in self.others.iter().map(|&i| &self.lines[i]) {
             let (mut length, code) = match ll.wrap {
                 None => (0.0, 0),
                 Some((_, kind, entry)) => {
@@ -443,7 +466,7 @@ impl LeanPlan {
             for [(b, p), (c, s)] in &ll.segments {
                 length += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
             }
-            put(ll.line, length, code & 3, if code & PIERCES != 0 { flags::PIERCES } else { 0 });
+            put(ll.line, length, code & 3, pierces(code));
         }
     }
 }

@@ -103,6 +103,12 @@ pub fn synthetic_model(kind: &str, n: usize) -> Result<Model> {
     file::from_str(&text, &format!("<synthetic {kind}>"))
 }
 
+/// Poses a chunk of a timed run holds at most (a software adapter takes fewer,
+/// [`crate::eval::SOFTWARE_CHUNK_EVALUATIONS`]). The lean kernel runs one invocation per pose,
+/// so a hardware GPU needs some 1e5 poses a dispatch to be filled (an H100 holds about 270,000
+/// threads at once).
+const CHUNK_POSES: usize = 1 << 18;
+
 /// Times `reps` runs of `evals` evaluations of every line of `model` over a grid of its first
 /// swept coordinate (the model's `[sweep]`, or its first coordinate over its range).
 fn time_path(
@@ -114,7 +120,7 @@ fn time_path(
     threads: Option<usize>,
 ) -> Result<Vec<f64>> {
     let grid = workload_grid(model, lines, evals);
-    let mut ev = Evaluator::new(model, lines.to_vec(), device, 1 << 16, &[])?;
+    let mut ev = Evaluator::new(model, lines.to_vec(), device, CHUNK_POSES, &[])?;
     let pool = match threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -128,7 +134,7 @@ fn time_path(
         let mut source = PoseSource::Grid(grid.clone());
         let start = Instant::now();
         let mut sum = 0.0;
-        ev.run(&mut source, 1 << 16, |chunk| {
+        ev.run(&mut source, CHUNK_POSES, |chunk| {
             sum += chunk.batch.lengths.iter().sum::<f64>();
             Ok(())
         })?;

@@ -117,7 +117,7 @@ fn wgsl_structs_match_their_rust_twins() {
         ),
         ("Wrap", 0, vec![]),
     ];
-    let mut seen = 0;
+    let mut seen = std::collections::BTreeSet::new();
     for kernel in shaders::all() {
         let m = module(&kernel);
         for (_, ty) in m.types.iter() {
@@ -134,7 +134,7 @@ fn wgsl_structs_match_their_rust_twins() {
                     .unwrap_or_else(|| panic!("{name}.{field} missing"));
                 assert_eq!(m.offset as usize, *offset, "{}: offset of {name}.{field}", kernel.name);
             }
-            seen += 1;
+            seen.insert(name.clone());
         }
         // Shared constants equal the Rust side's.
         for (name, value) in [
@@ -156,7 +156,10 @@ fn wgsl_structs_match_their_rust_twins() {
             assert_eq!(v, value, "{name}");
         }
     }
-    assert!(seen >= 10, "checked {seen} structs");
+    // Every struct that lives in a buffer was found in some kernel and checked.
+    let buffered: std::collections::BTreeSet<String> =
+        expect.iter().filter(|e| e.1 > 0).map(|e| e.0.to_string()).collect();
+    assert_eq!(seen, buffered, "structs checked");
     // The lean kernel's marker of an end point given in its piece's frame.
     let m = module(&shaders::lean(shaders::LeanPieces::Storage));
     let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("FIXED")).expect("FIXED");
@@ -475,7 +478,9 @@ path = [ { obstacle = "ball" } ]
 #[test]
 fn lean_kernel_matches_the_cpu_line_by_line() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_line_by_line") else { return };
-    let pieces = lean_kernel_matches_the_cpu(&ctx, 240, "qb=-180:180:7.5");
+    // 343 poses in chunks of 300: the host's merge runs over blocks of 256 poses, so a chunk
+    // has a whole block and a part of one, and a second chunk that is smaller.
+    let pieces = lean_kernel_matches_the_cpu(&ctx, 240, "qb=-180:180:7.5", 300);
     assert!(matches!(pieces, shaders::LeanPieces::Uniform { .. }), "{pieces:?} on {}", ctx.adapter);
 }
 
@@ -486,8 +491,9 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
 #[test]
 fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_with_its_pieces_in_storage") else { return };
-    let fit = ctx.limits.max_uniform_buffer_binding_size as usize / std::mem::size_of::<GpuPiece>();
-    let pieces = lean_kernel_matches_the_cpu(&ctx, 2 * fit.min(5000), "qb=-180:180:30");
+    let uniform = ctx.limits.max_uniform_buffer_binding_size.min(musclewrap::gpu::lean::UNIFORM_PIECE_BYTES);
+    let fit = uniform as usize / std::mem::size_of::<GpuPiece>();
+    let pieces = lean_kernel_matches_the_cpu(&ctx, 2 * fit.min(5000), "qb=-180:180:30", 50);
     assert_eq!(pieces, shaders::LeanPieces::Storage, "{fit} pieces fit a uniform binding on {}", ctx.adapter);
 }
 
@@ -538,22 +544,25 @@ path = [ { via = [1.0, 1.0, 1.0], body = "a" } ]
     assert!(status.iter().chain(&flags).all(|&s| s == 0));
 }
 
-/// Runs the lean twin model of `n` random lines over `qb` (and qc in 30° steps) on the GPU and
-/// holds every answer to the CPU's; returns where the kernel read its pieces from.
-fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str) -> shaders::LeanPieces {
+/// Runs the lean twin model of `n` random lines over `qb` (and qc in 30° steps) on the GPU, in
+/// chunks of `chunk` poses, and holds every answer to the CPU's; returns where the kernel read
+/// its pieces from.
+fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usize) -> shaders::LeanPieces {
     use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
     use musclewrap::model::file;
     use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
     let m = file::from_str(&lean_twin_model(31, n), "lean twin").unwrap();
     let lines = m.lines();
-    let pieces = musclewrap::gpu::lean::LeanRunner::new(ctx, &m, &lines, 50).unwrap().piece_binding();
-    let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, 50, &[]).unwrap();
+    let pieces = musclewrap::gpu::lean::LeanRunner::new(ctx, &m, &lines, chunk).unwrap().piece_binding();
+    let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, chunk, &[]).unwrap();
     assert_eq!(ev.gpu_kernel(), Some("lean"));
     assert!(ev.on_gpu().iter().all(|&g| g), "every line has a closed form");
     let axes = vec![parse_grid_arg(&m, qb).unwrap(), parse_grid_arg(&m, "qc=-90:90:30").unwrap()];
     let (mut lengths, mut status, mut flags, mut poses) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut chunks = Vec::new();
     let n_poses = ev
-        .run(&mut PoseSource::Grid(Grid::new(&m, axes)), 50, |c| {
+        .run(&mut PoseSource::Grid(Grid::new(&m, axes)), chunk, |c| {
+            chunks.push(c.batch.n_poses);
             lengths.extend(c.batch.lengths);
             status.extend(c.batch.status);
             flags.extend(c.batch.flags);
@@ -561,6 +570,7 @@ fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str) -> shaders:
             Ok(())
         })
         .unwrap();
+    assert_eq!(chunks[0], chunk.min(n_poses), "chunks of {chunks:?} poses");
     // Every answer is the kernel's own: none came back non-finite and was redone on the CPU.
     assert_eq!(ev.gpu_fallbacks(), 0);
     let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);

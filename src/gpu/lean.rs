@@ -29,6 +29,10 @@ type Placed = (usize, Frame);
 /// straight piece's P, so no transform is needed per pose.
 pub const FIXED: u32 = u32::MAX;
 
+/// The most bytes of pieces (and, separately, of groups) the lean kernel reads from a uniform
+/// buffer ([`LeanPieces::Uniform`]); above it, or above the adapter's own limit, from storage.
+pub const UNIFORM_PIECE_BYTES: u64 = 64 * 1024;
+
 /// The resident description of the lean lines and of their per-pose frame table.
 #[derive(Clone, Debug, Default)]
 pub struct LeanLines {
@@ -275,7 +279,9 @@ impl LeanRunner {
         let (no_piece, no_group) = ([GpuPiece::default()], [GpuGroup::default()]);
         let pieces = if plan.pieces.is_empty() { &no_piece } else { &plan.pieces[..] };
         let groups = if plan.groups.is_empty() { &no_group } else { &plan.groups[..] };
-        let fits = |bytes: usize| bytes as u64 <= ctx.limits.max_uniform_buffer_binding_size;
+        // At most 64 KiB, whatever an adapter allows: a broadcast pays only from the constant
+        // cache, and some adapters report uniform bindings of gigabytes.
+        let fits = |bytes: usize| bytes as u64 <= ctx.limits.max_uniform_buffer_binding_size.min(UNIFORM_PIECE_BYTES);
         let piece_binding = match fits(std::mem::size_of_val(pieces)) && fits(std::mem::size_of_val(groups)) {
             true => LeanPieces::Uniform { pieces: pieces.len(), groups: groups.len() },
             false => LeanPieces::Storage,

@@ -305,6 +305,12 @@ impl<'m> Evaluator<'m> {
         let (on_gpu, on_cpu): (Vec<usize>, Vec<usize>) =
             (0..lines.len()).partition(|&i| lines[i].closed_form(model).is_some());
         let gpu_lines: Vec<Line> = on_gpu.iter().map(|&i| lines[i].clone()).collect();
+        // A software adapter's chunks hold at most SOFTWARE_CHUNK_EVALUATIONS, and its buffers
+        // (host memory) are sized for no more.
+        let max_chunk_poses = match ctx.adapter.is_software() {
+            true => max_chunk_poses.min(SOFTWARE_CHUNK_EVALUATIONS / gpu_lines.len().max(1)),
+            false => max_chunk_poses,
+        };
         let runner = match moments.is_empty() {
             true => LeanRunner::new(&ctx, model, &gpu_lines, max_chunk_poses.max(1)).map(|r| Runner::Lean(Box::new(r))),
             false => {
@@ -377,18 +383,10 @@ impl<'m> Evaluator<'m> {
         v
     }
 
-    /// The most poses a chunk holds: `wanted`, within the GPU's limits, and on a software
-    /// adapter at most [`SOFTWARE_CHUNK_EVALUATIONS`] evaluations.
+    /// The most poses a chunk holds: `wanted`, within the GPU's limits (on a software adapter at
+    /// most [`SOFTWARE_CHUNK_EVALUATIONS`] evaluations: [`Evaluator::new`] sizes its runner so).
     pub fn chunk_poses(&self, wanted: usize) -> usize {
-        let most = |g: &GpuPart| {
-            let limit = g.runner.max_poses();
-            if g.ctx.adapter.is_software() {
-                limit.min(SOFTWARE_CHUNK_EVALUATIONS / g.on_gpu.len().max(1))
-            } else {
-                limit
-            }
-        };
-        self.gpu.as_ref().map_or(wanted, |g| most(g).min(wanted)).max(1)
+        self.gpu.as_ref().map_or(wanted, |g| g.runner.max_poses().min(wanted)).max(1)
     }
 
     /// How many GPU results so far came back non-finite (a length or a moment arm) and were

@@ -3,7 +3,7 @@
 //! whole K2 sweep.
 //! Deterministic inputs: the synthetic hinge models of `musclewrap::bench` and the K2 grid.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use musclewrap::bench::synthetic_model;
 use musclewrap::eval::{DeviceChoice, Evaluator};
 use musclewrap::gpu::batch::{gpu_line, BatchRunner};
@@ -18,15 +18,15 @@ fn grid(model: &Model, n_poses: usize) -> Vec<GridAxis> {
     vec![GridAxis::spanning(0, c.min.to_degrees(), c.max.to_degrees(), n_poses)]
 }
 
-fn run(ev: &mut Evaluator, model: &Model, axes: &[GridAxis]) -> f64 {
+/// Runs every pose of `axes`, each chunk's answers handed to an opaque reader (as
+/// `musclewrap bench` does): no work of the harness's own is timed.
+fn run(ev: &mut Evaluator, model: &Model, axes: &[GridAxis]) {
     let mut source = PoseSource::Grid(Grid::new(model, axes.to_vec()));
-    let mut sum = 0.0;
     ev.run(&mut source, 1 << 14, |c| {
-        sum += c.batch.lengths.iter().sum::<f64>();
+        black_box(&c.batch);
         Ok(())
     })
     .unwrap();
-    sum
 }
 
 fn bench(c: &mut Criterion) {

@@ -133,12 +133,13 @@ fn time_path(
     let mut once = || -> Result<f64> {
         let mut source = PoseSource::Grid(grid.clone());
         let start = Instant::now();
-        let mut sum = 0.0;
+        // Each chunk's answers are handed to an opaque reader, which the compiler cannot see
+        // through: nothing of the evaluation can be left out, and the harness adds no work of
+        // its own (a serial sum of the lengths, as before, cost 0.85 ns an evaluation here).
         ev.run(&mut source, CHUNK_POSES, |chunk| {
-            sum += chunk.batch.lengths.iter().sum::<f64>();
+            std::hint::black_box(&chunk.batch);
             Ok(())
         })?;
-        std::hint::black_box(sum);
         Ok(start.elapsed().as_secs_f64())
     };
     // One warm-up (pipeline compilation, caches), then the timed repetitions.

@@ -109,4 +109,28 @@ impl Frame {
     pub fn compose(&self, inner: &Frame) -> Frame {
         Frame { origin: self.to_parent(&inner.origin), axes: self.axes * inner.axes }
     }
+
+    /// The frame `other`, given in this frame's parent, expressed in this frame: the inverse of
+    /// [`Frame::compose`] (`self.compose(&self.relative(other))` is `other`).
+    #[inline]
+    pub fn relative(&self, other: &Frame) -> Frame {
+        Frame { origin: self.to_local(&other.origin), axes: self.axes.tr_mul(&other.axes) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `relative` undoes `compose`: a frame taken into another's coordinates and back is
+    /// itself, to rounding, and a frame relative to itself is the identity.
+    #[test]
+    fn relative_is_the_inverse_of_compose() {
+        let a = Frame::from_x_z("a", Vector3::new(0.3, -1.2, 2.0), Vector3::new(0.6, 0.8, 0.0), Vector3::z()).unwrap();
+        let b = Frame::from_x_z("b", Vector3::new(-0.5, 0.4, 0.1), Vector3::new(0.0, 0.6, 0.8), Vector3::x()).unwrap();
+        let back = a.compose(&a.relative(&b));
+        assert!((back.origin - b.origin).norm() < 1e-15 && (back.axes - b.axes).norm() < 1e-15, "{back:?} vs {b:?}");
+        let own = a.relative(&a);
+        assert!(own.origin.norm() < 1e-15 && (own.axes - Frame::IDENTITY.axes).norm() < 1e-15, "{own:?}");
+    }
 }

@@ -432,10 +432,7 @@ impl LeanPlan {
         scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));
         // A body's frame in obstacle o's frame: placed(o)⁻¹ ∘ frame(body).
         scratch.pairs.clear();
-        scratch.pairs.extend(self.pairs.iter().map(|&(body, o)| {
-            let (f, b) = (&scratch.placed[o], &frames[body]);
-            Frame { origin: f.to_local(&b.origin), axes: f.axes.tr_mul(&b.axes) }
-        }));
+        scratch.pairs.extend(self.pairs.iter().map(|&(body, o)| scratch.placed[o].relative(&frames[body])));
         for k in 0..2 {
             scratch.points[k].resize(self.local[k].len());
         }

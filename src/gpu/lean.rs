@@ -144,7 +144,7 @@ impl LeanLines {
         }));
         for (o, &(x, y)) in out.iter_mut().zip(&self.table) {
             let (a, b) = (&placed[y], &placed[x]);
-            *o = GpuRigid::from(&Frame { origin: a.to_local(&b.origin), axes: a.axes.tr_mul(&b.axes) });
+            *o = GpuRigid::from(&a.relative(b));
         }
     }
 

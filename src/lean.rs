@@ -291,9 +291,8 @@ struct LeanLine {
     segments: Vec<[(usize, Vector3<f64>); 2]>,
     /// The length of the straight pieces with both ends on one body, the same at every pose.
     fixed: f64,
-    /// The wrap between points `after` and `after + 1`: its kind and its entry in the
-    /// [`Endpoints`] of that kind.
-    wrap: Option<(usize, Kind, usize)>,
+    /// The wrap: its kind and its entry in the [`Endpoints`] of that kind.
+    wrap: Option<(Kind, usize)>,
 }
 
 /// Entries of one kind whose P and S lie on the same two bodies and wrap the same obstacle:
@@ -388,11 +387,11 @@ impl LeanPlan {
             let k = kind as usize;
             let start = next[k];
             for (ll, w) in plan.lines.iter_mut().zip(&wraps) {
-                if let Some((after, wk, wp, p, s, radius)) = w {
+                if let Some((_, wk, wp, p, s, radius)) = w {
                     if (*wk, *wp) == (kind, pairs) {
                         plan.local[k].resize(next[k] + 1);
                         plan.local[k].set(next[k], p, s, *radius);
-                        ll.wrap = Some((*after, kind, next[k]));
+                        ll.wrap = Some((kind, next[k]));
                         next[k] += 1;
                     }
                 }
@@ -401,7 +400,7 @@ impl LeanPlan {
         }
         for (i, ll) in plan.lines.iter().enumerate() {
             match ll.wrap {
-                Some((_, kind, entry)) if ll.segments.is_empty() => {
+                Some((kind, entry)) if ll.segments.is_empty() => {
                     plan.bare[kind as usize].push((ll.line, entry, ll.fixed))
                 }
                 _ => plan.others.push(i),
@@ -453,7 +452,7 @@ impl LeanPlan {
         for ll in self.others.iter().map(|&i| &self.lines[i]) {
             let (mut length, code) = match ll.wrap {
                 None => (0.0, 0),
-                Some((_, kind, entry)) => {
+                Some((kind, entry)) => {
                     let out = &scratch.out[kind as usize];
                     (out.length[entry], out.code[entry])
                 }

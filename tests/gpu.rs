@@ -373,6 +373,10 @@ fn the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map()
     for (i, (&l, &r)) in lengths.iter().zip(&reference.lengths).enumerate() {
         assert!((l - r).abs() <= length_tol(r, 4.0), "eval {i}: {l} vs {r}");
     }
+    // The status words came through the copy too: wrapped paths are reported, and the f32
+    // decision differs from the reference's only at a threshold, rarely.
+    let differ = status.iter().zip(&reference.status).filter(|(a, b)| a != b).count();
+    assert!(status.contains(&1) && differ * 100 <= n, "{differ} of {n} statuses differ");
 }
 
 /// A model of seeded random lines over every kind the lean kernel takes: spheres and cylinders

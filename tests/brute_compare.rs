@@ -57,21 +57,23 @@ fn cylinder_agrees_with_the_brute_force_shortest_path() {
     eprintln!("cylinder: {compared} wrapping cases, worst relative difference {worst:.1e}");
 }
 
-#[test]
-fn double_cylinder_agrees_with_the_brute_force_shortest_path() {
-    let mut rng = rng(33);
-    let (mut compared, mut tried, mut worst) = (0, 0, 0.0f64);
+/// Draws double cylinders, V's frame turned by `axes`, with P before U and S beyond V, and holds
+/// each path that wraps both to the brute force (within 1e-6): until 60 are compared, of at
+/// most 5000 drawn. Returns how many were compared and the most Newton steps any of them took.
+fn double_cylinders_agree_with_the_brute_force(
+    seed: u64,
+    axes: impl Fn(&mut rand_chacha::ChaCha8Rng) -> nalgebra::Matrix3<f64>,
+) -> (usize, u32) {
+    let mut rng = rng(seed);
+    let (mut compared, mut tried, mut worst, mut steps) = (0, 0, 0.0f64, 0);
     while compared < 60 && tried < 5000 {
         tried += 1;
         let sign = |rng: &mut rand_chacha::ChaCha8Rng| if rng.random_bool(0.5) { 1.0 } else { -1.0 };
         let (ru, rv) = (rng.random_range(0.3..0.8) * sign(&mut rng), rng.random_range(0.3..0.8) * sign(&mut rng));
-        let tilt = nalgebra::Rotation3::from_axis_angle(
-            &nalgebra::Unit::new_normalize(Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0)),
-            rng.random_range(0.0..0.3),
-        );
+        let turned = axes(&mut rng);
         let fv = Frame {
             origin: Vector3::new(rng.random_range(3.0..4.0), rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)),
-            axes: tilt.into_inner(),
+            axes: turned,
         };
         let (u, v) = (Cylinder::new("u", ru, Frame::IDENTITY).unwrap(), Cylinder::new("v", rv, fv).unwrap());
         let p = Vector3::new(rng.random_range(-4.0..-1.0), rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
@@ -101,10 +103,35 @@ fn double_cylinder_agrees_with_the_brute_force_shortest_path() {
         let e = rel(w.length, b);
         assert!(e < 1e-6, "p {p:?}, s {s:?}, u {u:?}, v {v:?}: reference {} vs brute {b}", w.length);
         worst = worst.max(e);
+        steps = steps.max(w.solve.unwrap().iterations);
         compared += 1;
     }
-    eprintln!("double cylinder: {compared} wrapping cases of {tried} drawn, worst relative difference {worst:.1e}");
+    eprintln!("double cylinder: {compared} wrapping cases of {tried} drawn, worst relative difference {worst:.1e}, at most {steps} Newton steps");
+    (compared, steps)
+}
+
+#[test]
+fn double_cylinder_agrees_with_the_brute_force_shortest_path() {
+    // V's axis leans up to 0.3 rad about a random direction across U's.
+    let (compared, _) = double_cylinders_agree_with_the_brute_force(33, |rng| {
+        let across = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0);
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(across), rng.random_range(0.0..0.3))
+            .into_inner()
+    });
     assert!(compared >= 40, "only {compared} comparable cases");
+}
+
+/// Parallel and anti-parallel axes make the problem planar: the solve starts at the closed-form
+/// root and takes no Newton step, and the path is the brute force's.
+#[test]
+fn double_cylinder_with_parallel_axes_starts_at_its_root() {
+    let (compared, steps) = double_cylinders_agree_with_the_brute_force(35, |rng| {
+        let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rng.random_range(-3.1..3.1));
+        let flip = if rng.random_bool(0.5) { std::f64::consts::PI } else { 0.0 };
+        (turn * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), flip)).into_inner()
+    });
+    assert!(compared >= 40, "only {compared} comparable cases");
+    assert_eq!(steps, 0, "a solve with parallel axes took {steps} Newton steps");
 }
 
 /// The capped cylinder's (F.9) path is a smooth path over both sections; where the brute force

@@ -21,6 +21,10 @@
 //! costs one pass rather than three; where a link degenerates (a point on a surface, a zero
 //! length) it is taken by forward differences instead. The third matching equation of the
 //! paper, the radial one, holds identically because the computed H is always on V's surface.
+//! The start: where the axes are parallel (within [`PARALLEL_START_TILT`]) and the
+//! cross-sections apart, the problem is planar and its root is in closed form
+//! (`common_tangent_start`), so the solve only confirms it, with no step; elsewhere H where the
+//! single cylinder V is met from where the single cylinder U, from P towards S, leaves.
 //! Convergence: residual below [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
 //! backtracked one lowers it and the Newton step itself is as small (the rounding floor of an
 //! ill-conditioned root), at most [`MAX_ITERATIONS`] steps in all.
@@ -46,6 +50,10 @@ use super::{Cylinder, Solve, Status, WrapResult};
 pub const TOLERANCE: f64 = 1e-13;
 /// Iteration cap of the coupled solve.
 pub const MAX_ITERATIONS: u32 = 50;
+/// The most that V's axis may lean from U's, in radians, for the solve to start from the
+/// parallel case's closed form ([`Problem::common_tangent_start`]): exact for parallel axes,
+/// a guess off by about this angle times the path's length otherwise.
+const PARALLEL_START_TILT: f64 = 1e-3;
 
 /// The rigid map between the two cylinder frames: (E.1) h = V + Mᵀ H and (E.2) g = U + M G.
 struct Coupling {
@@ -143,7 +151,7 @@ fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
 }
 
 impl Problem<'_> {
-    /// The initial guess: H where the single cylinder V is met from where the single cylinder
+    /// The general start: H where the single cylinder V is met from where the single cylinder
     /// U, from P towards S (`s_u`), leaves (its T mapped by (E.2)), else from P (`p_v`) itself;
     /// with (D.1) from P on U and (D.2) to S on V the problem's own.
     fn start(&self, s_u: &Vector3<f64>, p_v: &Vector3<f64>) -> Option<Vector3<f64>> {
@@ -154,6 +162,50 @@ impl Problem<'_> {
             Some(contacts_from_tangents(self.rv, from, &self.s_v, q, self.t_v, swept_angle(q, self.t_v, self.rv)).q)
         };
         meet(&self.coupling.g_in_v(&exit.t)).or_else(|| meet(p_v))
+    }
+
+    /// The start where the axes are near parallel, exact where they are parallel: then the
+    /// problem is planar (a geodesic of two developable surfaces). In U's cross-section the
+    /// segment GH is the common tangent of the two circles that the signed radii orient
+    /// (leaving U at G and meeting V at H with direction d, both radius vectors are
+    /// R·(d_y, −d_x)), and z runs linearly in the unrolled length, as (D.4), (D.5) make it on
+    /// each cylinder. `None` where V's axis leans more than [`PARALLEL_START_TILT`] from U's,
+    /// or the cross-sections overlap.
+    fn common_tangent_start(&self, s_u: &Vector3<f64>) -> Option<Vector3<f64>> {
+        let c = self.coupling;
+        // V's axis in the U frame, and V's radius as U's cross-section sees it.
+        let axis_z = c.m[(2, 2)];
+        if axis_z.abs() < PARALLEL_START_TILT.cos() {
+            return None;
+        }
+        let rv = self.rv * axis_z.signum();
+        let e = c.v_in_u.xy();
+        let dist = e.norm();
+        // Overlapping cross-sections (cylinders that interfere, outside the method) keep the
+        // general start.
+        if dist <= self.ru.abs() + self.rv.abs() {
+            return None;
+        }
+        // d leans from the line of centres by the angle whose sine is (R_U − R_V)/|e|, below 1
+        // in size since the cross-sections are apart.
+        let sin = (self.ru - rv) / dist;
+        let cos = (1.0 - sin * sin).sqrt();
+        let e_hat = e / dist;
+        let d = e_hat * cos + Vector2::new(-e_hat.y, e_hat.x) * sin;
+        let n = Vector2::new(d.y, -d.x);
+        let (g, h) = (n * self.ru, e + n * rv);
+        // The unrolled lengths: |PQ|, the arc Q → G on U, |GH|, the arc H → T on V, |TS| (H's
+        // place in V's cross-section does not depend on its z where the axes are parallel).
+        let h_v = c.g_in_v(&Vector3::new(h.x, h.y, 0.0));
+        let pq = (self.p_u.xy().norm_squared() - self.ru * self.ru).max(0.0).sqrt();
+        let ts = (self.s_v.xy().norm_squared() - self.rv * self.rv).max(0.0).sqrt();
+        let to_h = pq + self.ru.abs() * swept_angle(self.q_u, g, self.ru) + (h - g).norm();
+        let total = to_h + self.rv.abs() * swept_angle(h_v.xy(), self.t_v, self.rv) + ts;
+        let z = self.p_u.z + (s_u.z - self.p_u.z) * to_h / total;
+        // On V's surface (where the axes lean, the mapped point is off it).
+        let guess = c.g_in_v(&Vector3::new(h.x, h.y, z));
+        let on = guess.xy() * (self.rv.abs() / guess.xy().norm());
+        Some(Vector3::new(on.x, on.y, guess.z))
     }
 
     /// One pass from the guess `guess` on V. Each swept angle is read in [0, 2π), or, given the
@@ -332,7 +384,10 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     let scale = ru.abs() + rv.abs() + p_u.xy().norm() + s_v.xy().norm() + coupling.v_in_u.norm();
     // P and S are outside both cylinders (above), so the problem and its start exist.
     let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
-    let (pass, solve) = match problem.as_ref().and_then(|pr| Some((pr, pr.start(&s_u, &p_v)?))) {
+    let (pass, solve) = match problem
+        .as_ref()
+        .and_then(|pr| Some((pr, pr.common_tangent_start(&s_u).or_else(|| pr.start(&s_u, &p_v))?)))
+    {
         Some((problem, start)) => problem.solve(start, scale),
         None => (None, Solve { iterations: 0, converged: false }),
     };

@@ -73,8 +73,9 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
         assert!(n > 0 && mean >= 0.0 && mean <= max as f64 && max <= cap as u64, "{i}");
         assert!(i["not_converged"].as_u64().unwrap() <= n, "{i}");
     }
-    // The double cylinder's Newton solve takes steps on most of the hinge's poses.
-    assert!(find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap() >= 1.0);
+    // The hinge's cylinders are parallel: where their cross-sections are apart the solve starts
+    // at its closed-form root and takes no step, but past ±120° they overlap, and there it does.
+    assert!(find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap() > 0.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

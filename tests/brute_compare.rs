@@ -83,13 +83,13 @@ fn double_cylinders_agree_with_the_brute_force(
         if w.active != Some([true, true]) || !w.solve.unwrap().converged {
             continue;
         }
-        let axes = |f: &Frame| [0, 1, 2].map(|k| a(&f.axes.column(k).into_owned()));
+        let columns = |f: &Frame| [0, 1, 2].map(|k| a(&f.axes.column(k).into_owned()));
         let dc = brute::DoubleCylinder::new(
             [0.0; 3],
-            axes(&Frame::IDENTITY),
+            columns(&Frame::IDENTITY),
             ru,
             a(&fv.origin),
-            axes(&fv),
+            columns(&fv),
             rv,
             a(&p),
             a(&s),
@@ -121,17 +121,19 @@ fn double_cylinder_agrees_with_the_brute_force_shortest_path() {
     assert!(compared >= 40, "only {compared} comparable cases");
 }
 
-/// Parallel and anti-parallel axes make the problem planar: the solve starts at the closed-form
-/// root and takes no Newton step, and the path is the brute force's.
+/// Parallel axes, and anti-parallel ones (V's radius then turns the other way seen from U's
+/// +z), make the problem planar: the solve starts at the closed-form root and takes no Newton
+/// step, and the path is the brute force's.
 #[test]
 fn double_cylinder_with_parallel_axes_starts_at_its_root() {
-    let (compared, steps) = double_cylinders_agree_with_the_brute_force(35, |rng| {
-        let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rng.random_range(-3.1..3.1));
-        let flip = if rng.random_bool(0.5) { std::f64::consts::PI } else { 0.0 };
-        (turn * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), flip)).into_inner()
-    });
-    assert!(compared >= 40, "only {compared} comparable cases");
-    assert_eq!(steps, 0, "a solve with parallel axes took {steps} Newton steps");
+    for (seed, flip) in [(35, 0.0), (36, std::f64::consts::PI)] {
+        let (compared, steps) = double_cylinders_agree_with_the_brute_force(seed, |rng| {
+            let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rng.random_range(-3.1..3.1));
+            (turn * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), flip)).into_inner()
+        });
+        assert!(compared >= 40, "only {compared} comparable cases (V's axis turned {flip} about x)");
+        assert_eq!(steps, 0, "a solve with V's axis turned {flip} about x took {steps} Newton steps");
+    }
 }
 
 /// The capped cylinder's (F.9) path is a smooth path over both sections; where the brute force

@@ -21,10 +21,10 @@
 //! costs one pass rather than three; where a link degenerates (a point on a surface, a zero
 //! length) it is taken by forward differences instead. The third matching equation of the
 //! paper, the radial one, holds identically because the computed H is always on V's surface.
-//! The start: where the axes are parallel (within [`PARALLEL_START_TILT`]) and the
-//! cross-sections apart, the problem is planar and its root is in closed form
-//! (`common_tangent_start`), so the solve only confirms it, with no step; elsewhere H where the
-//! single cylinder V is met from where the single cylinder U, from P towards S, leaves.
+//! The start: where the axes are parallel (to within rounding) and the cross-sections apart,
+//! the problem is planar and its root is in closed form (`common_tangent_start`), so the solve
+//! only confirms it, with no step; elsewhere it starts from H where the single cylinder V is
+//! met from where the single cylinder U, from P towards S, leaves.
 //! Convergence: residual below [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
 //! backtracked one lowers it and the Newton step itself is as small (the rounding floor of an
 //! ill-conditioned root), at most [`MAX_ITERATIONS`] steps in all.
@@ -50,10 +50,10 @@ use super::{Cylinder, Solve, Status, WrapResult};
 pub const TOLERANCE: f64 = 1e-13;
 /// Iteration cap of the coupled solve.
 pub const MAX_ITERATIONS: u32 = 50;
-/// The most that V's axis may lean from U's, in radians, for the solve to start from the
-/// parallel case's closed form ([`Problem::common_tangent_start`]): exact for parallel axes,
-/// a guess off by about this angle times the path's length otherwise.
-const PARALLEL_START_TILT: f64 = 1e-3;
+/// |cos| of the angle between the axes at or above which they count as parallel, for the solve
+/// to start from the parallel case's closed form ([`Problem::common_tangent_start`]): within
+/// 1.4e-6 rad, thousands of times the rounding of a chain of body and obstacle frames.
+const PARALLEL_COS: f64 = 1.0 - 1e-12;
 
 /// The rigid map between the two cylinder frames: (E.1) h = V + Mᵀ H and (E.2) g = U + M G.
 struct Coupling {
@@ -90,6 +90,22 @@ struct Pass {
     g: Vector3<f64>,
     v: CylinderContacts,
     residual: Vector2<f64>,
+}
+
+/// The tangent points that move from pass to pass, T on U and Q on V, with their swept angles:
+/// what a pass near them carries its angles on from.
+#[derive(Clone, Copy)]
+struct Carried {
+    t_u: Vector2<f64>,
+    swept_u: f64,
+    q_v: Vector2<f64>,
+    swept_v: f64,
+}
+
+impl Pass {
+    fn carried(&self) -> Carried {
+        Carried { t_u: self.u.t.xy(), swept_u: self.u.swept, q_v: self.v.q.xy(), swept_v: self.v.swept }
+    }
 }
 
 /// Gradients of a tangent point's angle γ and of its z with respect to the end point it is
@@ -164,18 +180,18 @@ impl Problem<'_> {
         meet(&self.coupling.g_in_v(&exit.t)).or_else(|| meet(p_v))
     }
 
-    /// The start where the axes are near parallel, exact where they are parallel: then the
-    /// problem is planar (a geodesic of two developable surfaces). In U's cross-section the
-    /// segment GH is the common tangent of the two circles that the signed radii orient
-    /// (leaving U at G and meeting V at H with direction d, both radius vectors are
-    /// R·(d_y, −d_x)), and z runs linearly in the unrolled length, as (D.4), (D.5) make it on
-    /// each cylinder. `None` where V's axis leans more than [`PARALLEL_START_TILT`] from U's,
-    /// or the cross-sections overlap.
-    fn common_tangent_start(&self, s_u: &Vector3<f64>) -> Option<Vector3<f64>> {
+    /// The start where the axes are parallel: then the problem is planar (a geodesic of two
+    /// developable surfaces) and this is its root. In U's cross-section the segment GH is the
+    /// common tangent of the two circles that the signed radii orient (leaving U at G and
+    /// meeting V at H with direction d, both radius vectors are R·(d_y, −d_x), with V's R as
+    /// U's +z sees it: of the other sign where V's axis points the other way), and z runs
+    /// linearly in the unrolled length, as (D.4), (D.5) make it on each cylinder. `None` where
+    /// the axes are not parallel ([`PARALLEL_COS`]) or the cross-sections overlap. With the
+    /// guess come its swept angles, for the first pass to carry on.
+    fn common_tangent_start(&self, s_u: &Vector3<f64>) -> Option<(Vector3<f64>, Carried)> {
         let c = self.coupling;
-        // V's axis in the U frame, and V's radius as U's cross-section sees it.
         let axis_z = c.m[(2, 2)];
-        if axis_z.abs() < PARALLEL_START_TILT.cos() {
+        if axis_z.abs() < PARALLEL_COS {
             return None;
         }
         let rv = self.rv * axis_z.signum();
@@ -194,39 +210,46 @@ impl Problem<'_> {
         let d = e_hat * cos + Vector2::new(-e_hat.y, e_hat.x) * sin;
         let n = Vector2::new(d.y, -d.x);
         let (g, h) = (n * self.ru, e + n * rv);
-        // The unrolled lengths: |PQ|, the arc Q → G on U, |GH|, the arc H → T on V, |TS| (H's
-        // place in V's cross-section does not depend on its z where the axes are parallel).
+        // The unrolled lengths: |PQ|, the arc Q → G on U, |GH|, the arc H → T on V, |TS|, with
+        // H's place in V's cross-section, which its z does not change.
         let h_v = c.g_in_v(&Vector3::new(h.x, h.y, 0.0));
         let pq = (self.p_u.xy().norm_squared() - self.ru * self.ru).max(0.0).sqrt();
         let ts = (self.s_v.xy().norm_squared() - self.rv * self.rv).max(0.0).sqrt();
-        let to_h = pq + self.ru.abs() * swept_angle(self.q_u, g, self.ru) + (h - g).norm();
-        let total = to_h + self.rv.abs() * swept_angle(h_v.xy(), self.t_v, self.rv) + ts;
+        let (swept_u, swept_v) = (swept_angle(self.q_u, g, self.ru), swept_angle(h_v.xy(), self.t_v, self.rv));
+        let to_h = pq + self.ru.abs() * swept_u + (h - g).norm();
+        let total = to_h + self.rv.abs() * swept_v + ts;
+        if total <= 0.0 {
+            return None;
+        }
         let z = self.p_u.z + (s_u.z - self.p_u.z) * to_h / total;
-        // On V's surface (where the axes lean, the mapped point is off it).
-        let guess = c.g_in_v(&Vector3::new(h.x, h.y, z));
-        let on = guess.xy() * (self.rv.abs() / guess.xy().norm());
-        Some(Vector3::new(on.x, on.y, guess.z))
+        // (E.2) for H at that z, put back on V's surface against the rounding of the frames.
+        let guess = h_v + c.m.column(2) * z;
+        let rho = guess.xy().norm();
+        (rho > 0.0).then(|| {
+            let on = guess.xy() * (self.rv.abs() / rho);
+            (Vector3::new(on.x, on.y, guess.z), Carried { t_u: g, swept_u, q_v: h_v.xy(), swept_v })
+        })
     }
 
     /// One pass from the guess `guess` on V. Each swept angle is read in [0, 2π), or, given the
-    /// pass of the iterate this guess steps from (`near`), as that pass's angle plus the turn
-    /// since: so the equations stay continuous where a swept angle crosses 0 ≡ 2π, and a root
+    /// angles of the iterate this guess steps from or of the closed-form start (`near`), as
+    /// that angle plus the turn since: so the equations stay continuous where a swept angle crosses 0 ≡ 2π, and a root
     /// across that fold shows as an angle outside [0, 2π) instead of as a jump that stalls the
     /// solve.
-    fn pass(&self, guess: Vector3<f64>, near: Option<&Pass>) -> Option<Pass> {
+    fn pass(&self, guess: Vector3<f64>, near: Option<Carried>) -> Option<Pass> {
         let h = self.coupling.h_in_u(&guess);
         // (D.2) to h on U, with (D.1) from P kept; (D.1) from g on V, with (D.2) to S kept.
-        // From `near`, a swept angle is that pass's plus the turn of the point that moved.
+        // From `near`, a swept angle is its angle plus the turn of the point that moved.
         let t_u = tangent_to_end(h.xy(), self.ru)?;
         let swept_u = match near {
-            Some(n) => n.u.swept + self.ru.signum() * turn_angle(n.u.t.xy(), t_u),
+            Some(n) => n.swept_u + self.ru.signum() * turn_angle(n.t_u, t_u),
             None => swept_angle(self.q_u, t_u, self.ru),
         };
         let u = contacts_from_tangents(self.ru, &self.p_u, &h, self.q_u, t_u, swept_u);
         let g = self.coupling.g_in_v(&u.t);
         let q_v = tangent_from_start(g.xy(), self.rv)?;
         let swept_v = match near {
-            Some(n) => n.v.swept - self.rv.signum() * turn_angle(n.v.q.xy(), q_v),
+            Some(n) => n.swept_v - self.rv.signum() * turn_angle(n.q_v, q_v),
             None => swept_angle(q_v, self.t_v, self.rv),
         };
         let v = contacts_from_tangents(self.rv, &g, &self.s_v, q_v, self.t_v, swept_v);
@@ -273,12 +296,12 @@ impl Problem<'_> {
     /// like any without a coupled path, also where a swept angle has just passed 0 (a cylinder
     /// inactive by a hair), which a solve from a start on the other side of the fold reads as
     /// inactive at nearly 2π and calls converged.
-    fn solve(&self, start: Vector3<f64>, scale: f64) -> (Option<Pass>, Solve) {
+    fn solve(&self, (start, near): (Vector3<f64>, Option<Carried>), scale: f64) -> (Option<Pass>, Solve) {
         let across = |p: &Pass| ![p.u.swept, p.v.swept].iter().all(|a| (0.0..TAU).contains(a));
-        let (mut pass, mut solve) = self.newton(start, scale, MAX_ITERATIONS);
+        let (mut pass, mut solve) = self.newton(start, near, scale, MAX_ITERATIONS);
         if let Some(end) = pass.as_ref().filter(|p| solve.converged && across(p)) {
             let first = solve.iterations;
-            (pass, solve) = self.newton(end.guess, scale, MAX_ITERATIONS - first);
+            (pass, solve) = self.newton(end.guess, None, scale, MAX_ITERATIONS - first);
             solve.iterations += first;
         }
         if pass.as_ref().is_some_and(across) {
@@ -288,9 +311,9 @@ impl Problem<'_> {
     }
 
     #[inline(always)]
-    fn newton(&self, start: Vector3<f64>, scale: f64, max_steps: u32) -> (Option<Pass>, Solve) {
+    fn newton(&self, start: Vector3<f64>, near: Option<Carried>, scale: f64, max_steps: u32) -> (Option<Pass>, Solve) {
         let tol = TOLERANCE * scale;
-        let Some(mut pass) = self.pass(start, None) else {
+        let Some(mut pass) = self.pass(start, near) else {
             return (None, Solve { iterations: 0, converged: false });
         };
         for it in 1..=max_steps {
@@ -302,7 +325,7 @@ impl Problem<'_> {
             if let Some(dx) = step {
                 let mut lambda = 1.0;
                 for _ in 0..12 {
-                    if let Some(pn) = self.pass(step_on_v(&pass.guess, &(dx * lambda)), Some(&pass)) {
+                    if let Some(pn) = self.pass(step_on_v(&pass.guess, &(dx * lambda)), Some(pass.carried())) {
                         if pn.residual.norm() < pass.residual.norm() {
                             accepted = Some(pn);
                             break;
@@ -321,7 +344,7 @@ impl Problem<'_> {
             // The paper's fixed-point step: the computed H becomes the next guess.
             let pn = match accepted {
                 Some(a) => a,
-                None => match self.pass(pass.v.q, Some(&pass)) {
+                None => match self.pass(pass.v.q, Some(pass.carried())) {
                     Some(pn) => pn,
                     None => return (Some(pass), Solve { iterations: it, converged: false }),
                 },
@@ -357,9 +380,9 @@ impl Problem<'_> {
         for k in 0..2 {
             let mut step = Vector2::zeros();
             step[k] = steps[k];
-            let col = match self.pass(step_on_v(&pass.guess, &step), Some(pass)) {
+            let col = match self.pass(step_on_v(&pass.guess, &step), Some(pass.carried())) {
                 Some(pp) => pp.residual - pass.residual,
-                None => pass.residual - self.pass(step_on_v(&pass.guess, &-step), Some(pass))?.residual,
+                None => pass.residual - self.pass(step_on_v(&pass.guess, &-step), Some(pass.carried()))?.residual,
             };
             jac.set_column(k, &(col / steps[k]));
         }
@@ -384,10 +407,12 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     let scale = ru.abs() + rv.abs() + p_u.xy().norm() + s_v.xy().norm() + coupling.v_in_u.norm();
     // P and S are outside both cylinders (above), so the problem and its start exist.
     let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
-    let (pass, solve) = match problem
-        .as_ref()
-        .and_then(|pr| Some((pr, pr.common_tangent_start(&s_u).or_else(|| pr.start(&s_u, &p_v))?)))
-    {
+    let (pass, solve) = match problem.as_ref().and_then(|pr| {
+        Some((
+            pr,
+            pr.common_tangent_start(&s_u).map(|(h, a)| (h, Some(a))).or_else(|| Some((pr.start(&s_u, &p_v)?, None)))?,
+        ))
+    }) {
         Some((problem, start)) => problem.solve(start, scale),
         None => (None, Solve { iterations: 0, converged: false }),
     };
@@ -541,7 +566,8 @@ mod tests {
                     let (mut a, mut b) = (guess, guess);
                     a[k] += h;
                     b[k] -= h;
-                    let (a, b) = (problem.pass(on_v(a), Some(&pass))?, problem.pass(on_v(b), Some(&pass))?);
+                    let (a, b) =
+                        (problem.pass(on_v(a), Some(pass.carried()))?, problem.pass(on_v(b), Some(pass.carried()))?);
                     Some((a.residual - b.residual) / (2.0 * h))
                 };
                 match (central(1e-4), central(5e-5)) {

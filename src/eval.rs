@@ -169,13 +169,7 @@ fn fill_cpu(
                 let q = if n == 0 { &[][..] } else { &poses[k * n..(k + 1) * n] };
                 let frames = cache.frames(model, q);
                 let mut overflowed = Vec::new();
-                lean.evaluate(frames, scratch, |l, length, code, flag| {
-                    if length.is_finite() {
-                        (lengths[l], status[l], flags[l]) = (length, code, flag);
-                    } else {
-                        overflowed.push(l);
-                    }
-                });
+                lean.evaluate(frames, scratch, lengths, status, flags, &mut overflowed);
                 if which.is_empty() && overflowed.is_empty() && m == 0 {
                     return;
                 }

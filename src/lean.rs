@@ -422,11 +422,20 @@ impl LeanPlan {
         self.lines.is_empty()
     }
 
-    /// Evaluates every lean line at one pose with body frames `frames`, calling `put(line,
-    /// length, status code, flags)` for each ([`crate::eval::status_code`], [`flags`]). A
-    /// non-finite answer (only possible for coordinates near 1e77, where the products of
-    /// `planar` overflow: it then gives NaN) is handed on as such for the caller to re-evaluate.
-    pub fn evaluate(&self, frames: &[Frame], scratch: &mut Scratch, mut put: impl FnMut(usize, f64, u8, u8)) {
+    /// Evaluates every lean line at one pose with body frames `frames`, writing line l's length,
+    /// status code and flags to `length[l]`, `status[l]` and `flags[l]`
+    /// ([`crate::eval::status_code`], [`flags`]). A non-finite answer (only possible for
+    /// coordinates near 1e77, where the products of `planar` overflow: it then gives NaN) is
+    /// written as such and its line pushed onto `overflowed`, for the caller to re-evaluate.
+    pub fn evaluate(
+        &self,
+        frames: &[Frame],
+        scratch: &mut Scratch,
+        length: &mut [f64],
+        status: &mut [u8],
+        flags: &mut [u8],
+        overflowed: &mut Vec<usize>,
+    ) {
         scratch.placed.clear();
         scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));
         // A body's frame in obstacle o's frame: placed(o)⁻¹ ∘ frame(body).
@@ -442,15 +451,13 @@ impl LeanPlan {
         }
         sphere_lengths(&scratch.points[0], &mut scratch.out[0]);
         cylinder_lengths(&scratch.points[1], &mut scratch.out[1]);
-        let pierces = |code: u8| if code & PIERCES != 0 { flags::PIERCES } else { 0 };
         for (bare, out) in self.bare.iter().zip(&scratch.out) {
-            for &(line, entry, fixed) in bare {
-                let code = out.code[entry];
-                put(line, fixed + out.length[entry], code & 3, pierces(code));
+            if !hand_over(bare, out, length, status, flags) {
+                overflowed.extend(bare.iter().map(|b| b.0).filter(|&l| !length[l].is_finite()));
             }
         }
         for ll in self.others.iter().map(|&i| &self.lines[i]) {
-            let (mut length, code) = match ll.wrap {
+            let (mut total, code) = match ll.wrap {
                 None => (0.0, 0),
                 Some((kind, entry)) => {
                     let out = &scratch.out[kind as usize];
@@ -458,13 +465,49 @@ impl LeanPlan {
                 }
             };
             // The straight pieces, those between two bodies in the root frame.
-            length += ll.fixed;
+            total += ll.fixed;
             for [(b, p), (c, s)] in &ll.segments {
-                length += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
+                total += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
             }
-            put(ll.line, length, code & 3, pierces(code));
+            let l = ll.line;
+            (length[l], status[l], flags[l]) = (total, code & 3, pierces(code));
+            if !total.is_finite() {
+                overflowed.push(l);
+            }
         }
     }
+}
+
+/// The lean [`flags`] of a kernel's status code.
+#[inline(always)]
+fn pierces(code: u8) -> u8 {
+    if code & PIERCES != 0 {
+        flags::PIERCES
+    } else {
+        0
+    }
+}
+
+/// The answers of the lines that are one wrap plus fixed pieces, `bare` = (line, entry in `out`,
+/// fixed length) each, into the pose's row; false when one of them is not finite. Its own
+/// function, so that the compiler knows the row and the kernel's output apart: in the loop
+/// it was, it reloaded the output's pointers after every byte it wrote (`perf annotate`).
+#[inline(never)]
+fn hand_over(
+    bare: &[(usize, usize, f64)],
+    out: &Lengths,
+    length: &mut [f64],
+    status: &mut [u8],
+    flags: &mut [u8],
+) -> bool {
+    let (lengths, codes) = (&out.length[..], &out.code[..]);
+    let mut finite = true;
+    for &(line, entry, fixed) in bare {
+        let (l, code) = (fixed + lengths[entry], codes[entry]);
+        (length[line], status[line], flags[line]) = (l, code & 3, pierces(code));
+        finite &= l.is_finite();
+    }
+    finite
 }
 
 #[cfg(test)]

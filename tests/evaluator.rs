@@ -110,3 +110,61 @@ fn the_gpu_path_runs_a_model_with_no_gpu_line() {
         assert_eq!((lengths, arms), (reference.lengths, reference.moment_arms));
     }
 }
+
+/// Lines on the lean CPU path whose attachments are so far out (1e78) that the lean closed
+/// forms' products overflow to NaN are evaluated again by the reference: every answer of the
+/// run is finite and theirs the reference's own, with or without moment arms, beside a line
+/// the lean path answers itself.
+#[test]
+fn lean_lines_that_overflow_take_the_reference_answer() {
+    let text = r#"
+[model]
+name = "far"
+units = "m"
+[[body]]
+name = "upper"
+[[body]]
+name = "lower"
+parent = "upper"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q", default = 0.0, min = -90.0, max = 90.0 } ]
+[[obstacle]]
+name = "ball"
+body = "upper"
+type = "sphere"
+radius = 1.0
+[[obstacle]]
+name = "drum"
+body = "upper"
+type = "cylinder"
+radius = 1.0
+[[muscle]]
+name = "far_ball"
+origin = { body = "upper", point = [1e78, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
+path = [ { obstacle = "ball" } ]
+[[muscle]]
+name = "far_drum"
+origin = { body = "upper", point = [1e78, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
+path = [ { obstacle = "drum" } ]
+[[muscle]]
+name = "near_drum"
+origin = { body = "upper", point = [2.0, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 2.0, 0.5] }
+path = [ { obstacle = "drum" } ]
+"#;
+    let m = file::from_str(text, "far.toml").unwrap();
+    for moments in [vec![], all_moments(&m)] {
+        let run = run_all(&m, DeviceChoice::Cpu, &["q=-60:60:10"], 4, &moments);
+        let n_poses = run.poses.len() / m.coordinates.len();
+        let reference = evaluate_cpu(&m, &m.lines(), &run.poses, n_poses, &moments);
+        assert!(run.lengths.iter().all(|l| l.is_finite()), "{:?}", run.lengths);
+        assert_eq!((&run.status, &run.flags), (&reference.status, &reference.flags));
+        for (i, (&l, &r)) in run.lengths.iter().zip(&reference.lengths).enumerate() {
+            // The far lines are the reference's answers; the near one is the lean path's own.
+            let tolerance = if i % 3 == 2 { 1e-13 * r } else { 0.0 };
+            assert!((l - r).abs() <= tolerance, "evaluation {i}: {l} against the reference's {r}");
+        }
+    }
+}

@@ -305,14 +305,24 @@ struct Group {
     entries: std::ops::Range<usize>,
 }
 
+/// Lines that are one wrap plus straight pieces fixed on one body, whose lines and entries both
+/// count up by one: lines `line..line + n` take entries `entry..entry + n`, each plus its fixed
+/// length, `fixed.len()` = n.
+#[derive(Clone, Debug)]
+struct Run {
+    line: usize,
+    entry: usize,
+    fixed: Vec<f64>,
+}
+
 /// Which lines the lean path evaluates, and how.
 #[derive(Clone, Debug, Default)]
 pub struct LeanPlan {
     lines: Vec<LeanLine>,
-    /// Per kind, the lines that are one wrap and straight pieces fixed on one body, as (line,
-    /// entry, fixed length), in the order of their entries: most lines, whose answers are the
-    /// wrap's plus a constant. [`LeanPlan::others`] indexes the rest of `lines`.
-    bare: [Vec<(usize, usize, f64)>; 2],
+    /// Per kind, the lines that are one wrap and straight pieces fixed on one body, in runs, in
+    /// the order of their entries: most lines, whose answers are the wrap's plus a constant.
+    /// [`LeanPlan::others`] indexes the rest of `lines`.
+    bare: [Vec<Run>; 2],
     others: Vec<usize>,
     /// (body, frame on the body) of each obstacle the lean lines wrap.
     obstacles: Vec<(usize, Frame)>,
@@ -398,16 +408,23 @@ impl LeanPlan {
             }
             plan.groups.push(Group { kind, pairs, entries: start..next[k] });
         }
+        let mut bare: [Vec<(usize, usize, f64)>; 2] = Default::default();
         for (i, ll) in plan.lines.iter().enumerate() {
             match ll.wrap {
-                Some((kind, entry)) if ll.segments.is_empty() => {
-                    plan.bare[kind as usize].push((ll.line, entry, ll.fixed))
-                }
+                Some((kind, entry)) if ll.segments.is_empty() => bare[kind as usize].push((ll.line, entry, ll.fixed)),
                 _ => plan.others.push(i),
             }
         }
-        for bare in &mut plan.bare {
+        for (bare, runs) in bare.iter_mut().zip(&mut plan.bare) {
             bare.sort_by_key(|&(_, entry, _)| entry);
+            for &(line, entry, fixed) in bare.iter() {
+                match runs.last_mut() {
+                    Some(r) if r.line + r.fixed.len() == line && r.entry + r.fixed.len() == entry => {
+                        r.fixed.push(fixed)
+                    }
+                    _ => runs.push(Run { line, entry, fixed: vec![fixed] }),
+                }
+            }
         }
         (plan, rest)
     }
@@ -451,9 +468,12 @@ impl LeanPlan {
         }
         sphere_lengths(&scratch.points[0], &mut scratch.out[0]);
         cylinder_lengths(&scratch.points[1], &mut scratch.out[1]);
-        for (bare, out) in self.bare.iter().zip(&scratch.out) {
-            if !hand_over(bare, out, length, status, flags) {
-                overflowed.extend(bare.iter().map(|b| b.0).filter(|&l| !length[l].is_finite()));
+        for (runs, out) in self.bare.iter().zip(&scratch.out) {
+            for run in runs {
+                if !hand_over(run, out, length, status, flags) {
+                    let lines = run.line..run.line + run.fixed.len();
+                    overflowed.extend(lines.filter(|&l| !length[l].is_finite()));
+                }
             }
         }
         for ll in self.others.iter().map(|&i| &self.lines[i]) {
@@ -488,24 +508,21 @@ fn pierces(code: u8) -> u8 {
     }
 }
 
-/// The answers of the lines that are one wrap plus fixed pieces, `bare` = (line, entry in `out`,
-/// fixed length) each, into the pose's row; false when one of them is not finite. Its own
-/// function, so that the compiler knows the row and the kernel's output apart: in the loop
-/// it was, it reloaded the output's pointers after every byte it wrote (`perf annotate`).
-#[inline(never)]
-fn hand_over(
-    bare: &[(usize, usize, f64)],
-    out: &Lengths,
-    length: &mut [f64],
-    status: &mut [u8],
-    flags: &mut [u8],
-) -> bool {
-    let (lengths, codes) = (&out.length[..], &out.code[..]);
+/// The answers of a run of lines that are one wrap plus fixed pieces into the pose's row; false
+/// when one of them is not finite. Slices of the same length zipped, so that the compiler knows
+/// the row and the kernel's output apart and needs no index checks: it vectorises the loop. (A
+/// callback per line, as before, reloaded the output's pointers after every byte it stored.)
+#[inline(always)]
+fn hand_over(run: &Run, out: &Lengths, length: &mut [f64], status: &mut [u8], flags: &mut [u8]) -> bool {
+    let n = run.fixed.len();
+    let (from, to) = (run.entry..run.entry + n, run.line..run.line + n);
+    let answers = out.length[from.clone()].iter().zip(&out.code[from]).zip(&run.fixed);
+    let row = length[to.clone()].iter_mut().zip(&mut status[to.clone()]).zip(&mut flags[to]);
     let mut finite = true;
-    for &(line, entry, fixed) in bare {
-        let (l, code) = (fixed + lengths[entry], codes[entry]);
-        (length[line], status[line], flags[line]) = (l, code & 3, pierces(code));
-        finite &= l.is_finite();
+    for (((l, s), f), ((&wrap, &code), &fixed)) in row.zip(answers) {
+        let v = fixed + wrap;
+        (*l, *s, *f) = (v, code & 3, pierces(code));
+        finite &= v.is_finite();
     }
     finite
 }

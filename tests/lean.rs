@@ -62,3 +62,77 @@ fn the_lean_path_matches_the_reference_on_the_arm_and_the_synthetic_hinges() {
         }
     }
 }
+
+/// Lines of one group (same bodies, same obstacle) with other lines between them in the model's
+/// order, a sphere's, a double cylinder's (which the reference takes) and one with a piece
+/// between two bodies: their kernel entries follow each other but their lines do not, and each
+/// answer must land on its own line.
+#[test]
+fn the_lean_path_puts_interleaved_lines_where_they_belong() {
+    let text = r#"
+[model]
+name = "interleaved"
+units = "m"
+[[body]]
+name = "upper"
+[[body]]
+name = "lower"
+parent = "upper"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q", default = 0.0, min = -150.0, max = 150.0 } ]
+[[obstacle]]
+name = "drum"
+body = "upper"
+type = "cylinder"
+radius = 0.02
+[[obstacle]]
+name = "ball"
+body = "upper"
+type = "sphere"
+radius = 0.02
+[[obstacle]]
+name = "pair"
+type = "double_cylinder"
+u = { body = "upper", radius = 0.015, frame = { origin = [0.0, 0.03, 0.0] } }
+v = { body = "lower", radius = 0.015, frame = { origin = [0.0, -0.03, 0.0] } }
+[[muscle]]
+name = "drum_a"
+origin = { body = "upper", point = [0.05, 0.08, -0.03] }
+insertion = { body = "lower", point = [0.04, -0.09, 0.03] }
+path = [ { obstacle = "drum" } ]
+[[muscle]]
+name = "ball_a"
+origin = { body = "upper", point = [0.03, 0.07, 0.01] }
+insertion = { body = "lower", point = [0.02, -0.08, -0.02] }
+path = [ { obstacle = "ball" } ]
+[[muscle]]
+name = "drum_b"
+origin = { body = "upper", point = [-0.04, 0.09, -0.01] }
+insertion = { body = "lower", point = [-0.03, -0.07, 0.02] }
+path = [ { obstacle = "drum" } ]
+[[muscle]]
+name = "pair_a"
+origin = { body = "upper", point = [0.05, 0.08, -0.03] }
+insertion = { body = "lower", point = [0.04, -0.09, 0.03] }
+path = [ { obstacle = "pair" } ]
+[[muscle]]
+name = "drum_c"
+origin = { body = "upper", point = [0.06, 0.1, 0.02] }
+insertion = { body = "lower", point = [0.05, -0.1, -0.03] }
+path = [ { obstacle = "drum" } ]
+[[muscle]]
+name = "drum_via"
+origin = { body = "upper", point = [0.05, 0.06, 0.0] }
+insertion = { body = "lower", point = [0.03, -0.12, 0.0] }
+path = [ { via = [0.03, 0.05, 0.0], body = "lower" }, { obstacle = "drum" } ]
+[[muscle]]
+name = "drum_d"
+origin = { body = "upper", point = [0.02, 0.1, 0.04] }
+insertion = { body = "lower", point = [0.06, -0.06, -0.04] }
+path = [ { obstacle = "drum" } ]
+"#;
+    let m = file::from_str(text, "interleaved.toml").unwrap();
+    let (n, wrapped) = compare(&m, &["q=-150:150:1"]);
+    eprintln!("interleaved: {n} evaluations, {wrapped} wrapped");
+    assert!(wrapped > n / 10, "{wrapped} of {n} wrapped");
+}

@@ -117,17 +117,10 @@ fn the_gpu_path_runs_a_model_with_no_gpu_line() {
 /// the lean path answers itself.
 #[test]
 fn lean_lines_that_overflow_take_the_reference_answer() {
-    let text = r#"
-[model]
-name = "far"
-units = "m"
-[[body]]
-name = "upper"
-[[body]]
-name = "lower"
-parent = "upper"
-joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
-coordinates = [ { name = "q", default = 0.0, min = -90.0, max = 90.0 } ]
+    let m = common::hinge_model(
+        "far",
+        90.0,
+        r#"
 [[obstacle]]
 name = "ball"
 body = "upper"
@@ -153,8 +146,8 @@ name = "near_drum"
 origin = { body = "upper", point = [2.0, 0.0, 0.0] }
 insertion = { body = "lower", point = [0.0, 2.0, 0.5] }
 path = [ { obstacle = "drum" } ]
-"#;
-    let m = file::from_str(text, "far.toml").unwrap();
+"#,
+    );
     for moments in [vec![], all_moments(&m)] {
         let run = run_all(&m, DeviceChoice::Cpu, &["q=-60:60:10"], 4, &moments);
         let n_poses = run.poses.len() / m.coordinates.len();

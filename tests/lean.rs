@@ -69,17 +69,10 @@ fn the_lean_path_matches_the_reference_on_the_arm_and_the_synthetic_hinges() {
 /// answer must land on its own line.
 #[test]
 fn the_lean_path_puts_interleaved_lines_where_they_belong() {
-    let text = r#"
-[model]
-name = "interleaved"
-units = "m"
-[[body]]
-name = "upper"
-[[body]]
-name = "lower"
-parent = "upper"
-joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
-coordinates = [ { name = "q", default = 0.0, min = -150.0, max = 150.0 } ]
+    let m = common::hinge_model(
+        "interleaved",
+        150.0,
+        r#"
 [[obstacle]]
 name = "drum"
 body = "upper"
@@ -130,8 +123,8 @@ name = "drum_d"
 origin = { body = "upper", point = [0.02, 0.1, 0.04] }
 insertion = { body = "lower", point = [0.06, -0.06, -0.04] }
 path = [ { obstacle = "drum" } ]
-"#;
-    let m = file::from_str(text, "interleaved.toml").unwrap();
+"#,
+    );
     let (n, wrapped) = compare(&m, &["q=-150:150:1"]);
     eprintln!("interleaved: {n} evaluations, {wrapped} wrapped");
     assert!(wrapped > n / 10, "{wrapped} of {n} wrapped");

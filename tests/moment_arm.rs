@@ -1,23 +1,18 @@
 //! Moment arms: the analytic form against hand-computed ones for a hinge, and against central
 //! finite differences away from wrap onset.
 
+mod common;
+
 use musclewrap::kinematics::body_frames;
 use musclewrap::model::{file, Model};
 use musclewrap::moment_arm::{moment_arms, moment_arms_fd};
 
 fn hinge_model(obstacle: &str, radius: f64, z: f64) -> Model {
-    let text = format!(
-        r#"
-[model]
-name = "hinge"
-units = "m"
-[[body]]
-name = "upper"
-[[body]]
-name = "lower"
-parent = "upper"
-joint = {{ type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }}
-coordinates = [ {{ name = "q", default = 0.0, min = -180.0, max = 180.0 }} ]
+    common::hinge_model(
+        "hinge",
+        180.0,
+        &format!(
+            r#"
 [[obstacle]]
 name = "pulley"
 body = "upper"
@@ -29,8 +24,8 @@ origin = {{ body = "upper", point = [0.0, 0.3, {z}] }}
 insertion = {{ body = "lower", point = [0.04, -0.25, 0.0] }}
 path = [{obstacle}]
 "#
-    );
-    file::from_str(&text, "hinge.toml").unwrap()
+        ),
+    )
 }
 
 #[test]

@@ -10,6 +10,17 @@ use rand_chacha::ChaCha8Rng;
 
 use musclewrap::Frame;
 
+/// A model of two bodies, `upper` and `lower`, on a hinge about z through the origin (its
+/// coordinate `q` from −`range` to `range` degrees), with `rest` (obstacles and muscles, TOML)
+/// after them.
+pub fn hinge_model(name: &str, range: f64, rest: &str) -> musclewrap::Model {
+    let text = format!(
+        "[model]\nname = \"{name}\"\nunits = \"m\"\n[[body]]\nname = \"upper\"\n[[body]]\nname = \"lower\"\nparent = \"upper\"\njoint = {{ type = \"hinge\", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }}\ncoordinates = [ {{ name = \"q\", default = 0.0, min = {lo:?}, max = {range:?} }} ]\n{rest}",
+        lo = -range
+    );
+    musclewrap::model::file::from_str(&text, &format!("{name}.toml")).unwrap()
+}
+
 /// The seeded generator every randomised test uses.
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)

@@ -510,8 +510,7 @@ fn pierces(code: u8) -> u8 {
 
 /// The answers of a run of lines that are one wrap plus fixed pieces into the pose's row; false
 /// when one of them is not finite. Slices of the same length zipped, so that the compiler knows
-/// the row and the kernel's output apart and needs no index checks: it vectorises the loop. (A
-/// callback per line, as before, reloaded the output's pointers after every byte it stored.)
+/// the row and the kernel's output apart and needs no index checks: it vectorises the loop.
 #[inline(always)]
 fn hand_over(run: &Run, out: &Lengths, length: &mut [f64], status: &mut [u8], flags: &mut [u8]) -> bool {
     let n = run.fixed.len();

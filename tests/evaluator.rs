@@ -5,6 +5,7 @@ mod common;
 
 use common::{run_all, Run};
 use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
+use musclewrap::lean::LeanPlan;
 use musclewrap::model::{file, Model};
 use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
 
@@ -142,21 +143,31 @@ origin = { body = "upper", point = [1e78, 0.0, 0.0] }
 insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
 path = [ { obstacle = "drum" } ]
 [[muscle]]
+name = "far_via_drum"
+origin = { body = "upper", point = [1e78, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
+path = [ { via = [1e78, 1e78, 1.0], body = "lower" }, { obstacle = "drum" } ]
+[[muscle]]
 name = "near_drum"
 origin = { body = "upper", point = [2.0, 0.0, 0.0] }
 insertion = { body = "lower", point = [0.0, 2.0, 0.5] }
 path = [ { obstacle = "drum" } ]
 "#,
     );
+    // Every line takes the lean path: the far ones are one wrap plus fixed pieces, or have a
+    // piece between the two bodies before the wrap.
+    let all: Vec<usize> = (0..m.lines().len()).collect();
+    assert_eq!(LeanPlan::new(&m, &m.lines(), &all).0.lines().collect::<Vec<_>>(), all);
     for moments in [vec![], all_moments(&m)] {
         let run = run_all(&m, DeviceChoice::Cpu, &["q=-60:60:10"], 4, &moments);
         let n_poses = run.poses.len() / m.coordinates.len();
         let reference = evaluate_cpu(&m, &m.lines(), &run.poses, n_poses, &moments);
         assert!(run.lengths.iter().all(|l| l.is_finite()), "{:?}", run.lengths);
         assert_eq!((&run.status, &run.flags), (&reference.status, &reference.flags));
+        assert_eq!(run.arms, reference.moment_arms);
         for (i, (&l, &r)) in run.lengths.iter().zip(&reference.lengths).enumerate() {
             // The far lines are the reference's answers; the near one is the lean path's own.
-            let tolerance = if i % 3 == 2 { 1e-13 * r } else { 0.0 };
+            let tolerance = if i % 4 == 3 { 1e-13 * r } else { 0.0 };
             assert!((l - r).abs() <= tolerance, "evaluation {i}: {l} against the reference's {r}");
         }
     }

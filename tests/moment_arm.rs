@@ -7,7 +7,7 @@ use musclewrap::kinematics::body_frames;
 use musclewrap::model::{file, Model};
 use musclewrap::moment_arm::{moment_arms, moment_arms_fd};
 
-fn hinge_model(obstacle: &str, radius: f64, z: f64) -> Model {
+fn pulley_hinge(obstacle: &str, radius: f64, z: f64) -> Model {
     common::hinge_model(
         "hinge",
         180.0,
@@ -30,7 +30,7 @@ path = [{obstacle}]
 
 #[test]
 fn a_straight_line_over_a_hinge_has_the_hand_computed_moment_arm() {
-    let m = hinge_model("", 0.02, 0.05);
+    let m = pulley_hinge("", 0.02, 0.05);
     let line = &m.lines()[0];
     let (p, s) = (nalgebra::Vector3::new(0.0, 0.3, 0.05), nalgebra::Vector3::new(0.04, -0.25, 0.0));
     for deg in [-150.0f64, -60.0, 0.0, 30.0, 90.0, 170.0] {
@@ -51,7 +51,7 @@ fn a_cylinder_on_the_hinge_axis_gives_a_moment_arm_of_minus_its_signed_radius() 
     for radius in [0.02, -0.03] {
         // In the plane of the cross-section the path's length grows by |R| per radian; out of
         // it (origin 0.05 off the plane), by |R|·L_xy/L.
-        let m = hinge_model(r#"{ obstacle = "pulley" }"#, radius, 0.0);
+        let m = pulley_hinge(r#"{ obstacle = "pulley" }"#, radius, 0.0);
         let line = &m.lines()[0];
         let mut wrapped = 0;
         for k in 0..360 {

@@ -11,20 +11,22 @@
 //! arc length to second order, and Δz_H) with Newton's method and a backtracking line search; a
 //! step that fails falls back to the paper's own fixed-point step (the computed H as the next
 //! guess). A step turns H about V's axis from where it is, and each pass carries the swept
-//! angles on from the pass it steps from, so that the equations stay continuous across the
-//! fold 0 ≡ 2π of a swept angle (near it: far from it a negative angle makes the arc negative,
-//! and the z of (D.4), (D.5) has a pole where the whole cross-section length vanishes): where
-//! the coupled path does not exist, the solve meets a root with a swept angle outside [0, 2π)
-//! in a few steps instead of stalling at the fold, and such a root counts as no solution. The
+//! angles on from the pass it steps from (the first, from the closed-form start below, where
+//! there is one), so that the equations stay continuous across the fold 0 ≡ 2π of a swept
+//! angle (near it: far from it a negative angle makes the arc negative, and the z of (D.4),
+//! (D.5) has a pole where the whole cross-section length vanishes): where the coupled path
+//! does not exist, the solve meets a root with a swept angle outside [0, 2π) in a few steps
+//! instead of stalling at the fold, and such a root counts as no solution. The
 //! Jacobian is analytic: the chain H → h (E.1) → T on U (B.7, D.5) → g (E.2) → Q on V (B.6,
 //! D.4), each link differentiated in closed form below (`tangent_gradients`), so that a step
 //! costs one pass rather than three; where a link degenerates (a point on a surface, a zero
 //! length) it is taken by forward differences instead. The third matching equation of the
 //! paper, the radial one, holds identically because the computed H is always on V's surface.
-//! The start: where the axes are parallel (to within rounding) and the cross-sections apart,
+//! The start: where the axes are parallel (to within 1.4e-6 rad) and the cross-sections apart,
 //! the problem is planar and its root is in closed form (`common_tangent_start`), so the solve
-//! only confirms it, with no step; elsewhere it starts from H where the single cylinder V is
-//! met from where the single cylinder U, from P towards S, leaves.
+//! only confirms it (with no step where the axes are exactly parallel); elsewhere it starts
+//! from H where the single cylinder V is met from where the single cylinder U, from P towards
+//! S, leaves.
 //! Convergence: residual below [`TOLERANCE`]·(scale of the problem), or 1e3 times that where neither a Newton step nor a
 //! backtracked one lowers it and the Newton step itself is as small (the rounding floor of an
 //! ill-conditioned root), at most [`MAX_ITERATIONS`] steps in all.
@@ -52,7 +54,8 @@ pub const TOLERANCE: f64 = 1e-13;
 pub const MAX_ITERATIONS: u32 = 50;
 /// |cos| of the angle between the axes at or above which they count as parallel, for the solve
 /// to start from the parallel case's closed form ([`Problem::common_tangent_start`]): within
-/// 1.4e-6 rad, thousands of times the rounding of a chain of body and obstacle frames.
+/// 1.4e-6 rad, thousands of times the rounding of a chain of body and obstacle frames, and
+/// little enough that its guess needs a Newton step at most.
 const PARALLEL_COS: f64 = 1.0 - 1e-12;
 
 /// The rigid map between the two cylinder frames: (E.1) h = V + Mᵀ H and (E.2) g = U + M G.
@@ -181,13 +184,14 @@ impl Problem<'_> {
     }
 
     /// The start where the axes are parallel: then the problem is planar (a geodesic of two
-    /// developable surfaces) and this is its root. In U's cross-section the segment GH is the
-    /// common tangent of the two circles that the signed radii orient (leaving U at G and
-    /// meeting V at H with direction d, both radius vectors are R·(d_y, −d_x), with V's R as
-    /// U's +z sees it: of the other sign where V's axis points the other way), and z runs
-    /// linearly in the unrolled length, as (D.4), (D.5) make it on each cylinder. `None` where
-    /// the axes are not parallel ([`PARALLEL_COS`]) or the cross-sections overlap. With the
-    /// guess come its swept angles, for the first pass to carry on.
+    /// developable surfaces) and this is its root, to rounding where they are exactly parallel
+    /// and off by about their angle (at most 1.4e-6 rad) times the path's length otherwise. In
+    /// U's cross-section the segment GH is the common tangent of the two circles that the signed
+    /// radii orient (leaving U at G and meeting V at H with direction d, both radius vectors are
+    /// R·(d_y, −d_x), with V's R as U's +z sees it: of the other sign where V's axis points the
+    /// other way), and z runs linearly in the unrolled length, as (D.4), (D.5) make it on each
+    /// cylinder. `None` where the axes are not parallel ([`PARALLEL_COS`]) or the cross-sections
+    /// overlap. With the guess come its swept angles, for the first pass to carry on.
     fn common_tangent_start(&self, s_u: &Vector3<f64>) -> Option<(Vector3<f64>, Carried)> {
         let c = self.coupling;
         let axis_z = c.m[(2, 2)];
@@ -217,10 +221,8 @@ impl Problem<'_> {
         let ts = (self.s_v.xy().norm_squared() - self.rv * self.rv).max(0.0).sqrt();
         let (swept_u, swept_v) = (swept_angle(self.q_u, g, self.ru), swept_angle(h_v.xy(), self.t_v, self.rv));
         let to_h = pq + self.ru.abs() * swept_u + (h - g).norm();
+        // Not 0: |GH| > 0 where the cross-sections are apart.
         let total = to_h + self.rv.abs() * swept_v + ts;
-        if total <= 0.0 {
-            return None;
-        }
         let z = self.p_u.z + (s_u.z - self.p_u.z) * to_h / total;
         // (E.2) for H at that z, put back on V's surface against the rounding of the frames.
         let guess = h_v + c.m.column(2) * z;
@@ -233,9 +235,9 @@ impl Problem<'_> {
 
     /// One pass from the guess `guess` on V. Each swept angle is read in [0, 2π), or, given the
     /// angles of the iterate this guess steps from or of the closed-form start (`near`), as
-    /// that angle plus the turn since: so the equations stay continuous where a swept angle crosses 0 ≡ 2π, and a root
-    /// across that fold shows as an angle outside [0, 2π) instead of as a jump that stalls the
-    /// solve.
+    /// that angle plus the turn since: so the equations stay continuous where a swept angle
+    /// crosses 0 ≡ 2π, and a root across that fold shows as an angle outside [0, 2π) instead
+    /// of as a jump that stalls the solve.
     fn pass(&self, guess: Vector3<f64>, near: Option<Carried>) -> Option<Pass> {
         let h = self.coupling.h_in_u(&guess);
         // (D.2) to h on U, with (D.1) from P kept; (D.1) from g on V, with (D.2) to S kept.
@@ -410,7 +412,9 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     let (pass, solve) = match problem.as_ref().and_then(|pr| {
         Some((
             pr,
-            pr.common_tangent_start(&s_u).map(|(h, a)| (h, Some(a))).or_else(|| Some((pr.start(&s_u, &p_v)?, None)))?,
+            pr.common_tangent_start(&s_u)
+                .map(|(h, a)| (h, Some(a)))
+                .or_else(|| pr.start(&s_u, &p_v).map(|h| (h, None)))?,
         ))
     }) {
         Some((problem, start)) => problem.solve(start, scale),

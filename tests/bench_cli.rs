@@ -75,7 +75,9 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     }
     // The hinge's cylinders are parallel: where their cross-sections are apart the solve starts
     // at its closed-form root and takes no step, but past ±120° they overlap, and there it does.
-    assert!(find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap() > 0.0);
+    // On these poses: 1.83 steps on average; 3.34 with the general start everywhere.
+    let mean = find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap();
+    assert!((0.5..2.5).contains(&mean), "mean Newton steps on the hinge {mean}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -170,10 +170,19 @@ fn step_on_v(h: &Vector3<f64>, step: &Vector2<f64>) -> Vector3<f64> {
 }
 
 impl Problem<'_> {
+    /// The guess of H the solve starts from, with the swept angles its first pass carries on
+    /// where they are known: the closed form where the axes are parallel, else the general start.
+    fn start(&self, s_u: &Vector3<f64>, p_v: &Vector3<f64>) -> Option<(Vector3<f64>, Option<Carried>)> {
+        match self.common_tangent_start(s_u) {
+            Some((h, carried)) => Some((h, Some(carried))),
+            None => Some((self.general_start(s_u, p_v)?, None)),
+        }
+    }
+
     /// The general start: H where the single cylinder V is met from where the single cylinder
     /// U, from P towards S (`s_u`), leaves (its T mapped by (E.2)), else from P (`p_v`) itself;
     /// with (D.1) from P on U and (D.2) to S on V the problem's own.
-    fn start(&self, s_u: &Vector3<f64>, p_v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    fn general_start(&self, s_u: &Vector3<f64>, p_v: &Vector3<f64>) -> Option<Vector3<f64>> {
         let t_u = tangent_to_end(s_u.xy(), self.ru)?;
         let exit = contacts_from_tangents(self.ru, &self.p_u, s_u, self.q_u, t_u, swept_angle(self.q_u, t_u, self.ru));
         let meet = |from: &Vector3<f64>| {
@@ -409,14 +418,7 @@ pub fn wrap_double_cylinder(u: &Cylinder, v: &Cylinder, p: &Vector3<f64>, s: &Ve
     let scale = ru.abs() + rv.abs() + p_u.xy().norm() + s_v.xy().norm() + coupling.v_in_u.norm();
     // P and S are outside both cylinders (above), so the problem and its start exist.
     let problem = Problem::new(ru, rv, p_u, s_v, &coupling);
-    let (pass, solve) = match problem.as_ref().and_then(|pr| {
-        Some((
-            pr,
-            pr.common_tangent_start(&s_u)
-                .map(|(h, a)| (h, Some(a)))
-                .or_else(|| pr.start(&s_u, &p_v).map(|h| (h, None)))?,
-        ))
-    }) {
+    let (pass, solve) = match problem.as_ref().and_then(|pr| Some((pr, pr.start(&s_u, &p_v)?))) {
         Some((problem, start)) => problem.solve(start, scale),
         None => (None, Solve { iterations: 0, converged: false }),
     };

@@ -5,11 +5,11 @@
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use musclewrap::bench::synthetic_model;
-use musclewrap::eval::{DeviceChoice, Evaluator};
-use musclewrap::gpu::batch::{gpu_line, BatchRunner};
-use musclewrap::gpu::lean::LeanRunner;
-use musclewrap::gpu::GpuContext;
-use musclewrap::kinematics::body_frames;
+use musclewrap::evaluate::gpu::full::FullRunner;
+use musclewrap::evaluate::plan::Plan;
+use musclewrap::evaluate::gpu::lean::LeanRunner;
+use musclewrap::evaluate::gpu::GpuContext;
+use musclewrap::evaluate::{DeviceChoice, Evaluator};
 use musclewrap::model::{file, GridAxis, Model};
 use musclewrap::poses::{Grid, PoseSource};
 
@@ -60,16 +60,16 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("gpu_dispatch_only");
     g.sample_size(10);
-    let lines: Vec<_> = cylinder.lines().iter().map(|l| gpu_line(&cylinder, l).unwrap()).collect();
+    let plan = Plan::all(&cylinder, &cylinder.lines()).unwrap();
     for evals in [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000] {
         let n_poses = evals / 64;
-        let mut runner = BatchRunner::new(&ctx, &cylinder, &lines, n_poses, false, &[]).unwrap();
-        let frames: Vec<_> = grid(&cylinder, n_poses)[0].values().flat_map(|q| body_frames(&cylinder, &[q])).collect();
+        let mut runner = FullRunner::new(&ctx, &cylinder, &plan, n_poses, &[]).unwrap();
+        let poses: Vec<f64> = grid(&cylinder, n_poses)[0].values().collect();
         g.throughput(Throughput::Elements((n_poses * 64) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(evals), &evals, |b, _| {
             b.iter_custom(|iters| {
                 std::time::Duration::from_secs_f64(
-                    runner.time_dispatch(&ctx, &frames, &[], iters as usize).unwrap() * iters as f64,
+                    runner.time_dispatch(&ctx, &cylinder, &poses, n_poses, iters as usize).unwrap() * iters as f64,
                 )
             })
         });
@@ -81,7 +81,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for evals in [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000] {
         let n_poses = evals / 64;
-        let mut runner = LeanRunner::new(&ctx, &cylinder, &cylinder.lines(), n_poses).unwrap();
+        let mut runner = LeanRunner::new(&ctx, &plan, n_poses).unwrap();
         let poses: Vec<f64> = grid(&cylinder, n_poses)[0].values().collect();
         g.throughput(Throughput::Elements((n_poses * 64) as u64));
         g.bench_with_input(BenchmarkId::from_parameter(evals), &evals, |b, _| {

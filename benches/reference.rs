@@ -4,7 +4,7 @@
 //! CPU batch (lengths and status only) on the same kind of input.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use musclewrap::lean::{cylinder_lengths, sphere_lengths, Endpoints, Lengths};
+use musclewrap::evaluate::cpu::kernels::{cylinder_lengths, sphere_lengths, Endpoints, Lengths};
 use musclewrap::{CappedCylinder, Cylinder, DoubleCylinder, Frame, ObstacleSet, Sphere, Status};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use rand::{Rng, SeedableRng};
@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
 
-    // The lean path (`musclewrap::lean`, lengths and status only) on the same kind of cases:
+    // The lean path (`musclewrap::evaluate::cpu::kernels`, lengths and status only) on the same kind of cases:
     // P and S transformed into the obstacle frame, then the vectorised closed form.
     let mut group = c.benchmark_group("lean_f64_1_thread");
     group.throughput(Throughput::Elements(N as u64));

@@ -1,6 +1,6 @@
 // Single P/S cases in their obstacle's frame: the kernel behind `musclewrap eval --device gpu`
 // and the twin tests of tangency.wgsl, sphere.wgsl and cylinder.wgsl against src/wrap/.
-// Rust twins of the structs: src/gpu/layout.rs (GpuCase, GpuCaseOut).
+// Rust twins of the structs: src/evaluate/gpu/layout.rs (GpuCase, GpuCaseOut).
 
 struct Case {
     kind: u32,

@@ -1,15 +1,15 @@
-// Shared types and constants of every musclewrap kernel. Rust twins: src/gpu/layout.rs
+// Shared types and constants of every musclewrap kernel. Rust twins: src/evaluate/gpu/layout.rs
 // (structs, sizes and offsets asserted there and checked against this file by a test).
 
-// Status codes, as in status.npy (src/eval.rs, status_code).
+// Status codes, as in status.npy (src/codes.rs, Status).
 const STATUS_STRAIGHT: u32 = 0u;
 const STATUS_WRAPPED: u32 = 1u;
 const STATUS_INSIDE: u32 = 2u;
 
-// Flag bits (src/eval.rs, flags), stored in bits 8..15 of a status word.
+// Flag bits (src/codes.rs), stored in bits 8..15 of a status word (src/codes.rs, word).
 const FLAG_PIERCES: u32 = 1u;
 
-// Obstacle kinds a kernel wraps (src/gpu/layout.rs, KIND_*).
+// Obstacle kinds a kernel wraps (src/evaluate/gpu/layout.rs, KIND_*).
 const KIND_NONE: u32 = 0u;
 const KIND_SPHERE: u32 = 1u;
 const KIND_CYLINDER: u32 = 2u;
@@ -30,7 +30,7 @@ struct Frame {
 }
 
 // The index of an invocation of a workgroup-size-64 kernel dispatched over (x, y) workgroups,
-// the grid that src/gpu/mod.rs (GpuContext::dispatch_size) makes past the per-dimension limit.
+// the grid that src/evaluate/gpu/mod.rs (GpuContext::dispatch_size) makes past the per-dimension limit.
 fn invocation_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * 64u;
 }

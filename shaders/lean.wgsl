@@ -1,8 +1,9 @@
 // The lean batch kernel: length and status word of every (pose, piece) of the lines, nothing
-// else (no contact points, no moment arms: those take the full kernel, batch.wgsl). CPU twin:
-// src/lean.rs, the same reduction of Appendices C and D to one arctangent (its module doc
-// derives it), here in f32. Rust twins of the structs: src/gpu/layout.rs (GpuLeanParams,
-// GpuGroup, GpuRigid, GpuPiece); host: src/gpu/lean.rs, which sums the pieces of each line.
+// else (no contact points, no moment arms: those take the full kernel, full.wgsl). CPU twin:
+// src/evaluate/cpu/kernels.rs (lean_piece), the same reduction of Appendices C and D to one
+// arctangent (its module doc derives it), here in f32. Rust twins of the structs:
+// src/evaluate/gpu/layout.rs (GpuLeanParams, GpuGroup, GpuRigid, GpuPiece); host:
+// src/evaluate/gpu/lean.rs, which sums the pieces of each line.
 //
 // A line is a run of pieces, each a straight segment or a wrap over one sphere or cylinder
 // between two end points fixed on bodies (a straight segment with both ends on one body has the
@@ -17,7 +18,7 @@
 // and on a software adapter (lavapipe), where the lanes of a SIMD batch run every branch that
 // any of them takes and every storage load is a loop over the lanes (about 0.6 ns a float), a
 // pose loads each frame it needs once, not once per piece. The host swaps the declarations of
-// pieces and groups below for uniform arrays where they fit one (src/gpu/shaders.rs,
+// pieces and groups below for uniform arrays where they fit one (src/evaluate/gpu/shaders.rs,
 // LeanPieces). The answers go to rows of one piece each, the poses along the row, so that on
 // hardware neighbouring invocations write neighbouring words.
 //
@@ -55,7 +56,7 @@ struct Piece {
     s: vec4<f32>,       // S in its body's frame; w unused
 }
 
-// An end point given in the piece's frame already (src/gpu/lean.rs, FIXED).
+// An end point given in the piece's frame already (src/evaluate/gpu/lean.rs, FIXED).
 const FIXED: u32 = 0xffffffffu;
 
 @group(0) @binding(0) var<uniform> params: LeanParams;
@@ -76,7 +77,7 @@ fn apply(f: Rigid, p: vec3<f32>) -> vec3<f32> {
 }
 
 // atan(y / x) in [0, π] for y ≥ 0 (0 when both are 0), branch-free: Cephes' atanf on the ratio
-// min/max ∈ [0, 1], reduced about tan(π/4) above tan(π/8). Twin: src/lean.rs, atan2_upper.
+// min/max ∈ [0, 1], reduced about tan(π/4) above tan(π/8). Twin: src/evaluate/cpu/kernels.rs, atan2_upper.
 fn atan2_upper(y: f32, x: f32) -> f32 {
     let ax = abs(x);
     let lo = min(y, ax);
@@ -92,8 +93,8 @@ fn atan2_upper(y: f32, x: f32) -> f32 {
     return select(a, PI - a, x < 0.0);
 }
 
-// One piece in its frame, both obstacle sets in one branch-free form (src/lean.rs, planar,
-// sphere_lengths, cylinder_lengths). With ρ_P², ρ_S², P·S and the turn c from OP to OS in the
+// One piece in its frame, both obstacle sets in one branch-free form (its CPU twin:
+// src/evaluate/cpu/kernels.rs, lean_piece). With ρ_P², ρ_S², P·S and the turn c from OP to OS in the
 // plane of wrapping (the sphere's plane of O, P and S (C.3), where c = |P × S| ≥ 0; the
 // cylinder's cross-section, where c = sgn(R)(P × S)_z), the tangent lengths |PQ|, |TS| are
 // (C.6), (C.7) / (D.1), (D.2), and e^{iφ} is, up to a positive factor,
@@ -122,7 +123,7 @@ fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
     let dz = select(e.z, 0.0, sphere);
     let l2 = select(dot(e, e), planar * planar + dz * dz, wraps);
     // (D.6): does the cylinder's straight segment cut it? Its closest approach to the axis,
-    // without a division (src/lean.rs, cylinder_lengths); a straight sphere path never does.
+    // without a division (as its CPU twin); a straight sphere path never does.
     let dd = dot(e.xy, e.xy);
     let pd = dot(p.xy, e.xy);
     let cuts = kind == KIND_CYLINDER && pd <= 0.0 && -pd <= dd && rho2_p * dd - pd * pd < ra * ra * dd;

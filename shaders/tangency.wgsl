@@ -7,11 +7,17 @@ struct Tangent {
     ok: bool,
 }
 
+// A point counts as on the surface rather than inside within this relative distance (the Rust
+// twin's ON_SURFACE, src/wrap/tangency.rs). In f32, 1 − ON_SURFACE rounds to 1: inside here
+// is strictly within the radius.
+const ON_SURFACE: f32 = 1e-10;
+
 fn is_inside(rho: f32, r: f32) -> bool {
-    return rho < abs(r);
+    return rho < abs(r) * (1.0 - ON_SURFACE);
 }
 
-// sqrt(ρ² − R²), as sqrt((ρ − |R|)(ρ + |R|)) to keep f32 precision near the surface.
+// The tangent length sqrt(ρ² − R²), as sqrt((ρ − |R|)(ρ + |R|)) to keep f32 precision near
+// the surface (the Rust twin, src/wrap/tangency.rs tangent_length, takes ρ² in f64).
 fn tangent_length(rho: f32, r: f32) -> f32 {
     return sqrt(max((rho - abs(r)) * (rho + abs(r)), 0.0));
 }

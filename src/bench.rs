@@ -12,8 +12,11 @@ use std::time::Instant;
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::eval::{DeviceChoice, Evaluator};
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
+use crate::evaluate::gpu::lean::LeanRunner;
+use crate::evaluate::gpu::GpuContext;
+use crate::evaluate::plan::{ClosedForm, Plan};
+use crate::evaluate::{DeviceChoice, Evaluator};
+use crate::kinematics::{body_frames, place_obstacles, visit_pieces, LinePiece};
 use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
 
@@ -52,6 +55,8 @@ pub struct Report {
     pub iterations: Vec<Iterations>,
     /// The GPU adapter's name, `None` when there is none (then no GPU rows).
     pub adapter: Option<String>,
+    /// What was not measured, and why.
+    pub notes: Vec<String>,
 }
 
 /// How the root solves of one iterative obstacle set went over one workload's poses, on the f64
@@ -104,7 +109,7 @@ pub fn synthetic_model(kind: &str, n: usize) -> Result<Model> {
 }
 
 /// Poses a chunk of a timed run holds at most (a software adapter takes fewer,
-/// [`crate::eval::SOFTWARE_CHUNK_EVALUATIONS`]). The lean kernel runs one invocation per pose,
+/// [`crate::evaluate::SOFTWARE_CHUNK_EVALUATIONS`]). The lean kernel runs one invocation per pose,
 /// so a hardware GPU needs some 1e5 poses a dispatch to be filled (an H100 holds about 270,000
 /// threads at once).
 const CHUNK_POSES: usize = 1 << 18;
@@ -159,18 +164,18 @@ fn time_path(
 /// times 10 dispatches on them. Returns the evaluations a dispatch makes and each timing's
 /// seconds per dispatch; `None` when a line has no lean kernel.
 fn time_kernel(
-    ctx: &crate::gpu::GpuContext,
+    ctx: &GpuContext,
     model: &Model,
     lines: &[Line],
     evals: usize,
     reps: usize,
 ) -> Result<Option<(usize, Vec<f64>)>> {
-    if lines.is_empty() || lines.iter().any(|l| l.closed_form(model).is_none()) {
+    let Some(plan) = Plan::all(model, lines).filter(|p| !p.is_empty()) else {
         return Ok(None);
-    }
+    };
     let grid = workload_grid(model, lines, evals);
     let wanted = grid.axes().iter().map(|a| a.len()).product();
-    let mut runner = crate::gpu::lean::LeanRunner::new(ctx, model, lines, wanted)?;
+    let mut runner = LeanRunner::new(ctx, &plan, wanted)?;
     let mut poses = Vec::new();
     let n_poses = PoseSource::Grid(grid).next_chunk(model.coordinates.len(), runner.max_poses(), &mut poses)?;
     runner.time_dispatch(ctx, model, &poses, n_poses, 1)?;
@@ -192,7 +197,7 @@ fn workload_grid(model: &Model, lines: &[Line], evals: usize) -> Grid {
 /// one entry per kind of set, from the f64 reference (untimed).
 fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize) -> Vec<Iterations> {
     // Lines with a closed form solve nothing.
-    if lines.iter().all(|l| l.closed_form(model).is_some()) {
+    if lines.iter().all(|l| ClosedForm::of(model, l).is_some()) {
         return Vec::new();
     }
     let grid = workload_grid(model, lines, evals);
@@ -204,7 +209,7 @@ fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize
         let placed = place_obstacles(model, &frames);
         for line in lines {
             visit_pieces(line, &q, &frames, &placed, |piece| {
-                let Piece::Wrap { placed: set, p, s, .. } = piece else { return };
+                let LinePiece::Wrap { placed: set, p, s, .. } = piece else { return };
                 let Some(solve) = set.wrap_finite(&p.x, &s.x).solve else { return };
                 let k = match found.iter().position(|f| f.set == set.kind()) {
                     Some(k) => k,
@@ -269,9 +274,9 @@ pub fn run(
     }
     let wanted = |w: &str| only.is_empty() || only.iter().any(|o| o == w);
     let threads = rayon::current_num_threads();
-    let gpu = crate::gpu::GpuContext::from_env()?;
+    let gpu = GpuContext::from_env()?;
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
-    let (mut rows, mut iterations) = (Vec::new(), Vec::new());
+    let (mut rows, mut iterations, mut notes) = (Vec::new(), Vec::new(), Vec::new());
     let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
     for kind in SYNTHETIC.into_iter().filter(|w| wanted(w)) {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
@@ -282,8 +287,7 @@ pub fn run(
     // The model's lines that have a GPU kernel (straight, sphere, cylinder, fixed points), then
     // the whole model, which is as slow as its slowest lines: K2's serratus lines solve an
     // ellipsoid each (about 0.4 ms), so it takes a tenth of the evaluations.
-    let kernel_lines: Vec<Line> =
-        model.lines().into_iter().filter(|l| crate::gpu::batch::gpu_line(model, l).is_some()).collect();
+    let kernel_lines: Vec<Line> = model.lines().into_iter().filter(|l| ClosedForm::of(model, l).is_some()).collect();
     if wanted("kernel_lines") {
         workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
     }
@@ -315,7 +319,7 @@ pub fn run(
         // reported and left out: the rows measured so far still make the table.
         let kernel = match &gpu {
             Some(ctx) => time_kernel(ctx, m, lines, *n, reps).unwrap_or_else(|e| {
-                eprintln!("musclewrap: {name} on gpu-kernel-only: not measured: {e}");
+                notes.push(format!("{name} on gpu-kernel-only: not measured: {e}"));
                 None
             }),
             None => None,
@@ -333,7 +337,7 @@ pub fn run(
         }
         iterations.extend(solver_iterations(name, m, lines, *n));
     }
-    Ok(Report { rows, iterations, adapter })
+    Ok(Report { rows, iterations, adapter, notes })
 }
 
 /// The table: evaluations/s, ns/evaluation and the ratio of each path to CPU 1 thread.

@@ -4,6 +4,11 @@
 //! single sphere, single cylinder, double cylinder and sphere-capped cylinder, with an f64
 //! CPU reference that every faster path is checked against.
 //!
+//! The modules are the stops on the data's way, each importing only from those before it
+//! (`docs/architecture.md`): [`codes`] and [`frame`]; [`wrap`], the reference per obstacle set;
+//! [`model`]; [`kinematics`]; [`poses`]; [`evaluate`]; [`output`]; the jobs [`sweep`] and
+//! [`bench`]; and [`commands`], the command line's thin runs over them.
+//!
 //! ```
 //! use musclewrap::{Frame, ObstacleSet, Sphere, Status};
 //! use nalgebra::Vector3;
@@ -18,22 +23,22 @@
 //! ```
 
 pub mod bench;
+pub mod codes;
+pub mod commands;
 pub mod error;
-pub mod eval;
+pub mod evaluate;
 pub mod fit;
 pub mod frame;
-pub mod gpu;
-pub mod io;
 pub mod kinematics;
-pub mod lean;
 pub mod model;
-pub mod moment_arm;
 pub mod numeric;
+pub mod output;
 pub mod poses;
 pub mod sweep;
 pub mod wrap;
 
+pub use codes::Status;
 pub use error::{Error, Result};
 pub use frame::Frame;
 pub use model::Model;
-pub use wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Solve, Sphere, Status, WrapResult};
+pub use wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Solve, Sphere, WrapResult};

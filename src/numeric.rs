@@ -15,6 +15,11 @@ pub fn golden_section_min(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, iter
     0.5 * (lo + hi)
 }
 
+/// Σ c_k t^k by Horner's rule, constant term first.
+pub fn polynomial(coefficients: &[f64], t: f64) -> f64 {
+    coefficients.iter().rev().fold(0.0, |acc, c| acc * t + c)
+}
+
 /// A SplitMix64 generator: seeded, so that what it draws repeats from run to run (the sweep's
 /// check samples with it; the unit tests draw their cases from it).
 pub struct SplitMix(pub u64);

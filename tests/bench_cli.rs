@@ -17,7 +17,7 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
     let gpu = json["adapter"].is_string();
-    assert!(gpu || !musclewrap::gpu::gpu_required(), "a GPU is required here but bench found none");
+    assert!(gpu || !musclewrap::evaluate::gpu::gpu_required(), "a GPU is required here but bench found none");
     let rows = json["rows"].as_array().unwrap();
     // Each workload, and whether all its lines have the lean GPU kernel (then it is timed alone).
     let workloads = [

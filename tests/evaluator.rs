@@ -4,8 +4,9 @@
 mod common;
 
 use common::{run_all, Run};
-use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
-use musclewrap::lean::LeanPlan;
+use musclewrap::evaluate::cpu::{evaluate_reference, CpuPlan};
+use musclewrap::evaluate::plan::Plan;
+use musclewrap::evaluate::{DeviceChoice, Evaluator};
 use musclewrap::model::{file, Model};
 use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
 
@@ -28,7 +29,7 @@ fn gpu_and_cpu_lines_merge_in_order_and_match_the_reference() {
     let n_poses = poses.len() / m.coordinates.len();
     let moments: Vec<usize> = (0..m.coordinates.len()).collect();
     let nm = moments.len();
-    let reference = evaluate_cpu(&m, &m.lines(), &poses, n_poses, &moments);
+    let reference = evaluate_reference(&m, &m.lines(), &poses, n_poses, &moments);
     let mut wrapped = 0;
     let mut worst_arm = 0.0f64;
     for (i, (&l, &s)) in gl.iter().zip(&gs).enumerate() {
@@ -89,7 +90,7 @@ fn the_gpu_runs_without_moment_arms() {
     })
     .unwrap();
     assert_eq!(ev.gpu_fallbacks(), 0, "every GPU length is the kernel's own");
-    let reference = evaluate_cpu(&m, &m.lines(), &poses, 141, &[]);
+    let reference = evaluate_reference(&m, &m.lines(), &poses, 141, &[]);
     for (a, b) in lengths.iter().zip(&reference.lengths) {
         assert!((a - b).abs() <= (1e-5 * b).max(1e-6 * 0.4), "{a} vs {b}");
     }
@@ -107,7 +108,7 @@ fn the_gpu_path_runs_a_model_with_no_gpu_line() {
     for moments in [&[][..], &[0][..]] {
         let Run { lengths, arms, poses, on_gpu, .. } = run_all(&m, DeviceChoice::Gpu, &["q=-90:90:5"], 16, moments);
         assert!(on_gpu.iter().all(|&g| !g));
-        let reference = evaluate_cpu(&m, &m.lines(), &poses, poses.len(), moments);
+        let reference = evaluate_reference(&m, &m.lines(), &poses, poses.len(), moments);
         assert_eq!((lengths, arms), (reference.lengths, reference.moment_arms));
     }
 }
@@ -157,11 +158,12 @@ path = [ { obstacle = "drum" } ]
     // Every line takes the lean path: the far ones are one wrap plus fixed pieces, or have a
     // piece between the two bodies before the wrap.
     let all: Vec<usize> = (0..m.lines().len()).collect();
-    assert_eq!(LeanPlan::new(&m, &m.lines(), &all).0.lines().collect::<Vec<_>>(), all);
+    let plan = Plan::all(&m, &m.lines()).expect("every line has a closed form");
+    assert_eq!(CpuPlan::new(&plan).lines().collect::<Vec<_>>(), all);
     for moments in [vec![], all_moments(&m)] {
         let run = run_all(&m, DeviceChoice::Cpu, &["q=-60:60:10"], 4, &moments);
         let n_poses = run.poses.len() / m.coordinates.len();
-        let reference = evaluate_cpu(&m, &m.lines(), &run.poses, n_poses, &moments);
+        let reference = evaluate_reference(&m, &m.lines(), &run.poses, n_poses, &moments);
         assert!(run.lengths.iter().all(|l| l.is_finite()), "{:?}", run.lengths);
         assert_eq!((&run.status, &run.flags), (&reference.status, &reference.flags));
         assert_eq!(run.arms, reference.moment_arms);

@@ -5,12 +5,12 @@ mod common;
 
 use common::cases::{self, Set};
 use common::{gpu_of, gpu_or_skip, point, rng};
-use musclewrap::gpu::cases::{CasePipelines, Entry};
-use musclewrap::gpu::layout::{
+use musclewrap::evaluate::gpu::cases::{CasePipelines, Entry};
+use musclewrap::evaluate::gpu::layout::{
     GpuCase, GpuCaseOut, GpuFrame, GpuGroup, GpuLeanParams, GpuLine, GpuParams, GpuPiece, GpuPoint, GpuRigid,
     KIND_CYLINDER, KIND_SPHERE,
 };
-use musclewrap::gpu::{shaders, BackendChoice, GpuContext};
+use musclewrap::evaluate::gpu::{shaders, BackendChoice, GpuContext};
 use musclewrap::wrap::{cylinder, sphere, tangency};
 use musclewrap::Status;
 use nalgebra::{Vector2, Vector3};
@@ -74,7 +74,12 @@ fn wgsl_structs_match_their_rust_twins() {
         (
             "Params",
             size_of::<GpuParams>(),
-            vec![("n_poses", 0), ("n_lines", 4), ("n_bodies", 8), ("want_contacts", 12)],
+            vec![
+                ("n_poses", offset_of!(GpuParams, n_poses)),
+                ("n_lines", offset_of!(GpuParams, n_lines)),
+                ("n_bodies", offset_of!(GpuParams, n_bodies)),
+                ("n_moments", offset_of!(GpuParams, n_moments)),
+            ],
         ),
         (
             "LineDesc",
@@ -118,6 +123,7 @@ fn wgsl_structs_match_their_rust_twins() {
         ("Wrap", 0, vec![]),
     ];
     let mut seen = std::collections::BTreeSet::new();
+    let mut checked_on_surface = 0;
     for kernel in shaders::all() {
         let m = module(&kernel);
         for (_, ty) in m.types.iter() {
@@ -136,13 +142,15 @@ fn wgsl_structs_match_their_rust_twins() {
             }
             seen.insert(name.clone());
         }
-        // Shared constants equal the Rust side's.
+        // Shared constants equal the Rust side's (src/codes.rs, src/evaluate/gpu/layout.rs).
+        use musclewrap::Status;
         for (name, value) in [
             ("KIND_SPHERE", KIND_SPHERE),
             ("KIND_CYLINDER", KIND_CYLINDER),
-            ("STATUS_WRAPPED", 1),
-            ("STATUS_INSIDE", 2),
-            ("FLAG_PIERCES", musclewrap::eval::flags::PIERCES as u32),
+            ("STATUS_STRAIGHT", Status::Straight.code() as u32),
+            ("STATUS_WRAPPED", Status::Wrapped.code() as u32),
+            ("STATUS_INSIDE", Status::Inside.code() as u32),
+            ("FLAG_PIERCES", musclewrap::codes::PIERCES as u32),
         ] {
             let c = m
                 .constants
@@ -155,7 +163,17 @@ fn wgsl_structs_match_their_rust_twins() {
             };
             assert_eq!(v, value, "{name}");
         }
+        // The kernels with the tangency module: its on-surface margin is the reference's.
+        let on_surface = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("ON_SURFACE")).map(|(_, c)| c.init);
+        if let Some(init) = on_surface {
+            let naga::Expression::Literal(naga::Literal::F32(v)) = m.global_expressions[init] else {
+                panic!("ON_SURFACE is not an f32 literal")
+            };
+            assert_eq!(v, musclewrap::wrap::tangency::ON_SURFACE as f32, "ON_SURFACE");
+            checked_on_surface += 1;
+        }
     }
+    assert_eq!(checked_on_surface, 2, "ON_SURFACE in the cases and full kernels");
     // Every struct that lives in a buffer was found in some kernel and checked.
     let buffered: std::collections::BTreeSet<String> =
         expect.iter().filter(|e| e.1 > 0).map(|e| e.0.to_string()).collect();
@@ -164,7 +182,7 @@ fn wgsl_structs_match_their_rust_twins() {
     let m = module(&shaders::lean(shaders::LeanPieces::Storage));
     let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some("FIXED")).expect("FIXED");
     assert!(
-        matches!(m.global_expressions[c.init], naga::Expression::Literal(naga::Literal::U32(v)) if v == musclewrap::gpu::lean::FIXED),
+        matches!(m.global_expressions[c.init], naga::Expression::Literal(naga::Literal::U32(v)) if v == musclewrap::evaluate::gpu::lean::FIXED),
         "FIXED differs"
     );
 }
@@ -257,7 +275,7 @@ fn sphere_and_cylinder_kernels_match_their_cpu_twins() {
         assert!(o.length.is_finite() && o.q.iter().chain(&o.t).all(|x| x.is_finite()), "NaN from the GPU: {c:?} {o:?}");
         let (p, s, r) = (v3(c.p), v3(c.s), c.radius as f64);
         let w = if c.kind == KIND_SPHERE { sphere::wrap_sphere(r, p, s) } else { cylinder::wrap_cylinder(r, p, s) };
-        let status = musclewrap::eval::status_from_code((o.status & 0xff) as u8).unwrap();
+        let status = musclewrap::Status::from_code((o.status & 0xff) as u8).unwrap();
         if status != w.status {
             // Allowed only where the reference's decision is within a margin of its threshold:
             // the arc is nearly 0 or nearly 180°, or a bounding point nearly on the surface.
@@ -317,7 +335,7 @@ fn degenerate_cases_on_the_gpu_give_no_nan_and_the_reference_status() {
             o.length,
             w.length
         );
-        let status = musclewrap::eval::status_from_code((o.status & 0xff) as u8).unwrap();
+        let status = musclewrap::Status::from_code((o.status & 0xff) as u8).unwrap();
         // At the onset (and 1e-9 from it) f32 cannot resolve the decision; the length agrees.
         let d = tangency::segment_distance_to_origin::<2>(&c.p.xy(), &c.s.xy());
         let d = if c.set == Set::Sphere { tangency::segment_distance_to_origin::<3>(&c.p, &c.s) } else { d };
@@ -345,8 +363,10 @@ fn the_gl_backend_runs_a_kernel_too() {
 /// lavapipe they are read where the kernel wrote them, so this is the test of the copy.
 #[test]
 fn the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map() {
-    use musclewrap::eval::evaluate_cpu;
-    use musclewrap::gpu::lean::{LeanRunner, LineOutputs};
+    use musclewrap::evaluate::cpu::evaluate_reference;
+    use musclewrap::evaluate::gpu::lean::LeanRunner;
+    use musclewrap::evaluate::gpu::LineOutputs;
+    use musclewrap::evaluate::plan::Plan;
     let test = "the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map";
     let Some(ctx) = gpu_of(BackendChoice::Gl, test) else { return };
     assert!(!ctx.maps_storage(), "{} maps its storage buffers: the copy is not tested", ctx.adapter);
@@ -355,21 +375,20 @@ fn the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map()
     let poses: Vec<f64> =
         (0..40).flat_map(|k| [(k as f64 * 9.0 - 180.0).to_radians(), (k as f64 * 4.0 - 80.0).to_radians()]).collect();
     let n_poses = poses.len() / 2;
-    let mut runner = LeanRunner::new(&ctx, &m, &lines, n_poses).unwrap();
+    let mut runner = LeanRunner::new(&ctx, &Plan::all(&m, &lines).unwrap(), n_poses).unwrap();
     runner.start(&ctx, &m, &poses, n_poses).unwrap();
     let n = n_poses * lines.len();
     let (mut lengths, mut status, mut flags) = (vec![f64::NAN; n], vec![0; n], vec![0; n]);
-    let columns: Vec<usize> = (0..lines.len()).collect();
     let out = LineOutputs {
         n_lines: lines.len(),
-        columns: &columns,
         lengths: &mut lengths,
         status: &mut status,
         flags: &mut flags,
+        moment_arms: &mut [],
     };
     let finished = runner.finish_into(&ctx, out).unwrap().expect("a chunk was in flight");
     assert_eq!((finished.n_poses, finished.not_finite.len()), (n_poses, 0));
-    let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);
+    let reference = evaluate_reference(&m, &lines, &poses, n_poses, &[]);
     for (i, (&l, &r)) in lengths.iter().zip(&reference.lengths).enumerate() {
         assert!((l - r).abs() <= length_tol(r, 4.0), "eval {i}: {l} vs {r}");
     }
@@ -495,7 +514,7 @@ fn lean_kernel_matches_the_cpu_line_by_line() {
 #[test]
 fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
     let Some(ctx) = gpu_or_skip("lean_kernel_matches_the_cpu_with_its_pieces_in_storage") else { return };
-    let uniform = ctx.limits.max_uniform_buffer_binding_size.min(musclewrap::gpu::lean::UNIFORM_PIECE_BYTES);
+    let uniform = ctx.limits.max_uniform_buffer_binding_size.min(musclewrap::evaluate::gpu::lean::UNIFORM_PIECE_BYTES);
     let fit = uniform as usize / std::mem::size_of::<GpuPiece>();
     let pieces = lean_kernel_matches_the_cpu(&ctx, 2 * fit.min(5000), "qb=-180:180:30", 50);
     assert_eq!(pieces, shaders::LeanPieces::Storage, "{fit} pieces fit a uniform binding on {}", ctx.adapter);
@@ -505,7 +524,7 @@ fn lean_kernel_matches_the_cpu_with_its_pieces_in_storage() {
 /// the same at every pose, come from the host, straight and unflagged, on the GPU path too.
 #[test]
 fn lines_fixed_on_one_body_need_no_kernel_piece() {
-    use musclewrap::eval::{DeviceChoice, Evaluator};
+    use musclewrap::evaluate::{DeviceChoice, Evaluator};
     use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
     let Some(_ctx) = gpu_or_skip("lines_fixed_on_one_body_need_no_kernel_piece") else { return };
     let text = r#"[model]
@@ -552,12 +571,15 @@ path = [ { via = [1.0, 1.0, 1.0], body = "a" } ]
 /// chunks of `chunk` poses, and holds every answer to the CPU's; returns where the kernel read
 /// its pieces from.
 fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usize) -> shaders::LeanPieces {
-    use musclewrap::eval::{evaluate_cpu, DeviceChoice, Evaluator};
+    use musclewrap::evaluate::cpu::evaluate_reference;
+    use musclewrap::evaluate::plan::{ClosedForm, Plan, WrapKind};
+    use musclewrap::evaluate::{DeviceChoice, Evaluator};
     use musclewrap::model::file;
     use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
     let m = file::from_str(&lean_twin_model(31, n), "lean twin").unwrap();
     let lines = m.lines();
-    let pieces = musclewrap::gpu::lean::LeanRunner::new(ctx, &m, &lines, chunk).unwrap().piece_binding();
+    let plan = Plan::all(&m, &lines).unwrap();
+    let pieces = musclewrap::evaluate::gpu::lean::LeanRunner::new(ctx, &plan, chunk).unwrap().piece_binding();
     let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, chunk, &[]).unwrap();
     assert_eq!(ev.gpu_kernel(), Some("lean"));
     assert!(ev.on_gpu().iter().all(|&g| g), "every line has a closed form");
@@ -577,7 +599,7 @@ fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usiz
     assert_eq!(chunks[0], chunk.min(n_poses), "chunks of {chunks:?} poses");
     // Every answer is the kernel's own: none came back non-finite and was redone on the CPU.
     assert_eq!(ev.gpu_fallbacks(), 0);
-    let reference = evaluate_cpu(&m, &lines, &poses, n_poses, &[]);
+    let reference = evaluate_reference(&m, &lines, &poses, n_poses, &[]);
     let (mut flips, mut wrapped, mut worst) = (0, 0, 0.0f64);
     for i in 0..lengths.len() {
         let (l, r) = (lengths[i], reference.lengths[i]);
@@ -586,28 +608,18 @@ fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usiz
         if (status[i], flags[i]) != (reference.status[i], reference.flags[i]) {
             let line = &lines[i % lines.len()];
             let q = &poses[(i / lines.len()) * 2..(i / lines.len()) * 2 + 2];
-            let r = musclewrap::eval::evaluate_line(&m, line, q, &musclewrap::kinematics::body_frames(&m, q));
+            let r = musclewrap::evaluate::evaluate_line(&m, line, q, &musclewrap::kinematics::body_frames(&m, q));
             // The reference's own margin: an end point within 1e-5 of an obstacle's surface.
             let near_surface = r.length.is_finite() && {
                 let frames = musclewrap::kinematics::body_frames(&m, q);
-                let form = line.closed_form(&m).unwrap();
-                form.wrap.is_some_and(|(after, o)| {
-                    let ob = &m.obstacles[o];
-                    let (radius, frame) = match &ob.shape {
-                        musclewrap::model::ObstacleShape::Sphere { radius, frame } => (*radius, frame),
-                        musclewrap::model::ObstacleShape::Cylinder { radius, frame } => (*radius, frame),
-                        _ => unreachable!(),
-                    };
-                    let placed = frames[ob.body].compose(frame);
-                    [after, after + 1].iter().any(|&k| {
+                let form = ClosedForm::of(&m, line).unwrap();
+                form.wrap.is_some_and(|w| {
+                    let placed = frames[w.body].compose(&w.frame);
+                    [w.after, w.after + 1].iter().any(|&k| {
                         let (b, x) = form.points[k];
                         let local = placed.to_local(&frames[b].to_parent(&x));
-                        let rho = if matches!(ob.shape, musclewrap::model::ObstacleShape::Sphere { .. }) {
-                            local.norm()
-                        } else {
-                            local.xy().norm()
-                        };
-                        (rho - radius.abs()).abs() < 1e-5 * radius.abs()
+                        let rho = if w.kind == WrapKind::Sphere { local.norm() } else { local.xy().norm() };
+                        (rho - w.radius.abs()).abs() < 1e-5 * w.radius.abs()
                     })
                 })
             };

@@ -6,7 +6,9 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use musclewrap::eval::{evaluate_cpu, flags, DeviceChoice, Evaluator};
+use musclewrap::codes;
+use musclewrap::evaluate::cpu::evaluate_reference;
+use musclewrap::evaluate::{DeviceChoice, Evaluator};
 use musclewrap::model::{file, Attachment, Model};
 use musclewrap::poses::{Grid, PoseSource};
 use nalgebra::Vector3;
@@ -130,7 +132,7 @@ fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
     let m = k2();
     let lines = m.lines();
     let (poses, n) = default_sweep(&m);
-    let batch = evaluate_cpu(&m, &lines, &poses, n, &[]);
+    let batch = evaluate_reference(&m, &lines, &poses, n, &[]);
     let mut wraps: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     for k in 0..n {
         for (l, line) in lines.iter().enumerate() {
@@ -141,7 +143,7 @@ fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
             let e = wraps.entry(name.clone()).or_default();
             e.0 += (batch.status[i] == 1) as usize;
             e.1 += 1;
-            assert_eq!(batch.flags[i] & flags::NOT_CONVERGED, 0, "{name} line {l} pose {k}: a solve did not converge");
+            assert_eq!(batch.flags[i] & codes::NOT_CONVERGED, 0, "{name} line {l} pose {k}: a solve did not converge");
         }
     }
     for (name, (w, t)) in &wraps {
@@ -195,8 +197,8 @@ fn k2_sweep_on_the_gpu_matches_the_reference() {
             Ok(())
         })
         .unwrap();
-    let reference = evaluate_cpu(&m, &lines, &poses, n, &swept);
-    let scale = musclewrap::sweep::model_scale(&m);
+    let reference = evaluate_reference(&m, &lines, &poses, n, &swept);
+    let scale = musclewrap::output::check::model_scale(&m);
     let (mut flips, mut worst, mut worst_arm) = (0, 0.0f64, 0.0f64);
     for (i, &(l, s)) in got.iter().enumerate() {
         assert!(l.is_finite(), "NaN at {i}");
@@ -204,13 +206,13 @@ fn k2_sweep_on_the_gpu_matches_the_reference() {
         if s != rs {
             flips += 1;
             assert!(
-                (l - r).abs() <= musclewrap::sweep::length_tolerance(r, scale) * 10.0,
+                (l - r).abs() <= musclewrap::output::check::length_tolerance(r, scale) * 10.0,
                 "status flip with a length jump at {i}: {l} vs {r}"
             );
             continue;
         }
         assert!(
-            (l - r).abs() <= musclewrap::sweep::length_tolerance(r, scale),
+            (l - r).abs() <= musclewrap::output::check::length_tolerance(r, scale),
             "eval {i} ({}): {l} vs {r}",
             m.muscles[lines[i % lines.len()].muscle].name
         );
@@ -249,10 +251,10 @@ fn k2_serratus_lines_are_smooth_as_the_scapula_moves() {
             for &v in &steps {
                 q[c] = v;
                 let frames = musclewrap::kinematics::body_frames(&m, &q);
-                let r = musclewrap::eval::evaluate_line(&m, line, &q, &frames);
+                let r = musclewrap::evaluate::evaluate_line(&m, line, &q, &frames);
                 let at = format!("{name} = {:.2} deg, line {l}", v.to_degrees());
                 assert!(r.length.is_finite(), "{at}");
-                assert_eq!(r.flags & flags::NOT_CONVERGED, 0, "{at}: not converged");
+                assert_eq!(r.flags & codes::NOT_CONVERGED, 0, "{at}: not converged");
                 let (_, p, s) = musclewrap::kinematics::bounding_points_in_obstacle_frames(&m, line, &q)
                     .into_iter()
                     .find(|b| b.0 == thorax)
@@ -281,8 +283,8 @@ fn k2_serratus_lines_are_smooth_as_the_scapula_moves() {
             }
             q[c] = 0.5 * (lo + hi);
             let frames = musclewrap::kinematics::body_frames(&m, &q);
-            let a = musclewrap::moment_arm::moment_arms(&m, line, &q, &frames, &[c])[0];
-            let f = musclewrap::moment_arm::moment_arms_fd(&m, line, &q, &[c], 1e-5)[0];
+            let a = musclewrap::evaluate::moment_arm::moment_arms(&m, line, &q, &frames, &[c])[0];
+            let f = musclewrap::evaluate::moment_arm::moment_arms_fd(&m, line, &q, &[c], 1e-5)[0];
             assert!((a - f).abs() < 1e-3 * a.abs().max(1.0), "{name} line {l}: analytic {a} vs differences {f}");
             q[c] = m.coordinates[c].default;
         }

@@ -1,4 +1,4 @@
-//! The lean CPU path (`musclewrap::lean`), which the Evaluator takes on the CPU for lines over
+//! The lean CPU path (`musclewrap::evaluate::cpu::kernels`), which the Evaluator takes on the CPU for lines over
 //! one sphere or cylinder, held to the f64 reference line by line over whole sweeps: the K2
 //! shoulder, the test arm and the benchmark's synthetic hinges. Tolerance: 1e-12 of the length
 //! (the two compute the same closed form in a different order); status and flags equal except
@@ -7,7 +7,8 @@
 mod common;
 
 use common::{run_all, Run};
-use musclewrap::eval::{evaluate_cpu, DeviceChoice};
+use musclewrap::evaluate::cpu::evaluate_reference;
+use musclewrap::evaluate::DeviceChoice;
 use musclewrap::model::{file, Model};
 
 /// Returns (evaluations compared, wrapped among them).
@@ -15,7 +16,7 @@ fn compare(m: &Model, grid: &[&str]) -> (usize, usize) {
     let Run { lengths, status, flags, poses, .. } = run_all(m, DeviceChoice::Cpu, grid, 97, &[]);
     let lines = m.lines();
     let n_poses = poses.len() / m.coordinates.len().max(1);
-    let reference = evaluate_cpu(m, &lines, &poses, n_poses, &[]);
+    let reference = evaluate_reference(m, &lines, &poses, n_poses, &[]);
     let mut wrapped = 0;
     for i in 0..lengths.len() {
         let (a, b) = (lengths[i], reference.lengths[i]);

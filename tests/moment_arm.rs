@@ -3,9 +3,9 @@
 
 mod common;
 
+use musclewrap::evaluate::moment_arm::{moment_arms, moment_arms_fd};
 use musclewrap::kinematics::body_frames;
 use musclewrap::model::{file, Model};
-use musclewrap::moment_arm::{moment_arms, moment_arms_fd};
 
 fn pulley_hinge(obstacle: &str, radius: f64, z: f64) -> Model {
     common::hinge_model(
@@ -58,7 +58,7 @@ fn a_cylinder_on_the_hinge_axis_gives_a_moment_arm_of_minus_its_signed_radius() 
             let q = [(k as f64 - 180.0).to_radians()];
             let f = body_frames(&m, &q);
             let r = moment_arms(&m, line, &q, &f, &[0])[0];
-            let status = musclewrap::eval::evaluate_line(&m, line, &q, &f).status;
+            let status = musclewrap::evaluate::evaluate_line(&m, line, &q, &f).status;
             if status == musclewrap::Status::Wrapped {
                 wrapped += 1;
                 // Turning S the way the path winds lengthens the arc by |R| per radian.
@@ -83,7 +83,7 @@ fn analytic_moment_arms_equal_central_differences_away_from_onset() {
             let status = |d: f64| {
                 let mut x = q.clone();
                 x[0] += d;
-                musclewrap::eval::evaluate_line(&m, &line, &x, &body_frames(&m, &x)).status
+                musclewrap::evaluate::evaluate_line(&m, &line, &x, &body_frames(&m, &x)).status
             };
             if status(-h) != status(h) || status(-1e-3) != status(1e-3) {
                 continue; // wrap onset

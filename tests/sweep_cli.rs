@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use musclewrap::eval::evaluate_cpu;
+use musclewrap::evaluate::cpu::evaluate_reference;
 use musclewrap::model::file;
 use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
 
@@ -84,7 +84,7 @@ fn a_cpu_sweep_of_a_small_model_writes_files_that_match_the_library() {
     for (a, b) in poses.iter().zip(&expect_poses) {
         assert!((a - b).abs() < 1e-12);
     }
-    let reference = evaluate_cpu(&m, &lines, &expect_poses, 29, &[0]);
+    let reference = evaluate_reference(&m, &lines, &expect_poses, 29, &[0]);
     // The CPU path: the lean closed forms for the one-cylinder line (tests/lean.rs holds them
     // to 1e-12), the reference itself for the others.
     for (i, (a, b)) in lengths.iter().zip(&reference.lengths).enumerate() {

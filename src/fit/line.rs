@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::check_points;
 use crate::error::{Error, Result};
-use crate::model::polynomial;
+use crate::numeric::polynomial;
 
 /// A fitted attachment line.
 #[derive(Clone, Debug, PartialEq)]

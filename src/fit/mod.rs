@@ -4,7 +4,6 @@
 //! mean absolute distance of the points to the form, as Tables 2-5 print it), its iterations and
 //! whether it converged.
 
-pub mod cli;
 pub mod cylinder;
 pub mod ellipsoid;
 pub mod line;

@@ -3,7 +3,8 @@
 
 use nalgebra::Vector3;
 
-use super::{polynomial, Model, Muscle, ObstacleShape, PathElement};
+use super::{Model, Muscle, PathElement};
+use crate::numeric::polynomial;
 
 /// A point of a line, fixed on a body; `condition` makes it a conditional via point.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,56 +95,5 @@ impl Line {
             LineElement::Obstacle(_) => unreachable!("a line starts and ends with a point"),
         };
         (body(&self.elements[0]), body(&self.elements[self.elements.len() - 1]))
-    }
-
-    /// The line in the form the closed-form batch paths take (the GPU kernel, the CPU lean
-    /// path): every point fixed, no conditional via point, and at most one obstacle, a sphere
-    /// or a cylinder; `None` for any other line.
-    pub fn closed_form(&self, model: &Model) -> Option<ClosedForm> {
-        let mut form = ClosedForm { points: Vec::new(), wrap: None };
-        for e in &self.elements {
-            match e {
-                LineElement::Point(p) if p.condition.is_some() => return None,
-                LineElement::Point(p) => form.points.push((p.body, p.point)),
-                LineElement::Obstacle(o) => {
-                    let closed = matches!(
-                        model.obstacles[*o].shape,
-                        ObstacleShape::Sphere { .. } | ObstacleShape::Cylinder { .. }
-                    );
-                    if form.wrap.is_some() || !closed {
-                        return None;
-                    }
-                    form.wrap = Some((form.points.len() - 1, *o));
-                }
-            }
-        }
-        Some(form)
-    }
-}
-
-/// A line of fixed points with at most one sphere or cylinder ([`Line::closed_form`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ClosedForm {
-    /// (body, point in the body's frame), origin first.
-    pub points: Vec<(usize, Vector3<f64>)>,
-    /// The point after which the obstacle wraps, and the obstacle (index into
-    /// [`Model::obstacles`]).
-    pub wrap: Option<(usize, usize)>,
-}
-
-impl ClosedForm {
-    /// The length of its straight pieces with both ends on one body, the same at every pose,
-    /// and the first point k of each of its other pieces (from point k to k + 1), in order: the
-    /// wrap, and the straight pieces between two bodies, which the batch paths evaluate per pose.
-    pub fn split_fixed(&self) -> (f64, Vec<usize>) {
-        let (mut fixed, mut moving) = (0.0, Vec::new());
-        for (k, pair) in self.points.windows(2).enumerate() {
-            if self.wrap.is_none_or(|(after, _)| after != k) && pair[0].0 == pair[1].0 {
-                fixed += (pair[1].1 - pair[0].1).norm();
-            } else {
-                moving.push(k);
-            }
-        }
-        (fixed, moving)
     }
 }

@@ -11,7 +11,8 @@ use nalgebra::{Matrix3, Unit, Vector3};
 
 use crate::frame::Frame;
 
-pub use line::{ClosedForm, Line, LineElement, LinePoint};
+pub use crate::numeric::polynomial;
+pub use line::{Line, LineElement, LinePoint};
 
 /// The length unit of a model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -266,11 +267,6 @@ impl Attachment {
             ),
         }
     }
-}
-
-/// Σ c_k t^k by Horner's rule, constant term first.
-pub fn polynomial(coefficients: &[f64], t: f64) -> f64 {
-    coefficients.iter().rev().fold(0.0, |acc, c| acc * t + c)
 }
 
 /// One element of a muscle's path between its origin and insertion.

@@ -40,7 +40,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::cylinder::wrap_cylinder;
 use super::sphere::wrap_sphere;
-use super::tangency::{is_inside, norm2, segment_distance_to_origin, tangent_from_start};
+use super::tangency::{is_inside, norm2, segment_distance_to_origin, tangent_from_start, tangent_length};
 use super::{Solve, Status, WrapResult};
 
 /// Relative depth (in units of |R|) by which a straight piece must enter the solid to count as
@@ -187,7 +187,7 @@ fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u3
     let theta_q = theta_p + angle_ccw(p.xy(), q2);
     let theta_s = theta_p + angle_ccw(p.xy(), s.xy());
     let rho_s = s.xy().norm();
-    let pq_xy = (p.xy().norm_squared() - r * r).max(0.0).sqrt();
+    let pq_xy = tangent_length(p.xy().norm_squared(), r);
     // (F.9) with R > 0 and its derivative in θ_W.
     let f = |w: f64| -p.z * rho_s * (w - theta_s).sin() + s.z * r * (w - theta_q) + s.z * pq_xy;
     let df = |w: f64| -p.z * rho_s * (w - theta_s).cos() + s.z * r;

@@ -1,4 +1,4 @@
-//! Single cylinder obstacle set (Appendix D). Twin of `shaders/cylinder.wgsl` (when it exists).
+//! Single cylinder obstacle set (Appendix D). Twin of `shaders/cylinder.wgsl`.
 //!
 //! Contract: `p` and `s` in the cylinder frame (axis = z), signed radius `r != 0` (validated by
 //! [`crate::wrap::Cylinder::new`]). The cylinder is infinite, as in the paper. The path wraps in
@@ -10,7 +10,9 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::tangency::{arc_length, norm2, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_to_end};
+use super::tangency::{
+    arc_length, norm2, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_length, tangent_to_end,
+};
 use super::{Status, WrapResult};
 
 /// The contacts of a path over a cylinder computed as if Q and T were active (Appendix D,
@@ -58,8 +60,8 @@ pub fn contacts_from_tangents(
     swept: f64,
 ) -> CylinderContacts {
     let (p2, s2) = (p.xy(), s.xy());
-    let pq = (p2.norm_squared() - r * r).max(0.0).sqrt();
-    let ts = (s2.norm_squared() - r * r).max(0.0).sqrt();
+    let pq = tangent_length(p2.norm_squared(), r);
+    let ts = tangent_length(s2.norm_squared(), r);
     // (D.3) in its stable form.
     let qt = arc_length(swept, r);
     let total = pq + qt + ts;

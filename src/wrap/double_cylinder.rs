@@ -45,7 +45,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::cylinder::{contacts_from_tangents, segment_cuts_cylinder, wrap_cylinder, CylinderContacts};
 use super::tangency::is_inside;
-use super::tangency::{rotate, swept_angle, tangent_from_start, tangent_to_end, turn_angle};
+use super::tangency::{rotate, swept_angle, tangent_from_start, tangent_length, tangent_to_end, turn_angle};
 use super::{Cylinder, Solve, Status, WrapResult};
 
 /// Relative residual at which the coupled solve has converged.
@@ -226,8 +226,8 @@ impl Problem<'_> {
         // The unrolled lengths: |PQ|, the arc Q → G on U, |GH|, the arc H → T on V, |TS|, with
         // H's place in V's cross-section, which its z does not change.
         let h_v = c.g_in_v(&Vector3::new(h.x, h.y, 0.0));
-        let pq = (self.p_u.xy().norm_squared() - self.ru * self.ru).max(0.0).sqrt();
-        let ts = (self.s_v.xy().norm_squared() - self.rv * self.rv).max(0.0).sqrt();
+        let pq = tangent_length(self.p_u.xy().norm_squared(), self.ru);
+        let ts = tangent_length(self.s_v.xy().norm_squared(), self.rv);
         let (swept_u, swept_v) = (swept_angle(self.q_u, g, self.ru), swept_angle(h_v.xy(), self.t_v, self.rv));
         let to_h = pq + self.ru.abs() * swept_u + (h - g).norm();
         // Not 0: |GH| > 0 where the cross-sections are apart.

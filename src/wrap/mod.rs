@@ -15,34 +15,12 @@ pub mod tangency;
 
 use nalgebra::Vector3;
 
+pub use crate::codes::Status;
 use crate::error::{Error, Result};
 use crate::frame::{check_finite, Frame};
 
 /// The most via points a path can have (P, Q, G, H, T, S of the double cylinder).
 pub const MAX_POINTS: usize = 6;
-
-/// What kind of path the obstacle set produced (DESIGN.md, "Status").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Status {
-    /// The obstacle via points are inactive (A.2): the path is the straight line PS.
-    Straight,
-    /// The obstacle via points are active: the path wraps the obstacle.
-    Wrapped,
-    /// A bounding point lies inside the obstacle, so no tangent exists: the path is reported
-    /// straight and flagged.
-    Inside,
-}
-
-impl Status {
-    /// The name used in files: `straight`, `wrapped` or `inside`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Straight => "straight",
-            Status::Wrapped => "wrapped",
-            Status::Inside => "inside",
-        }
-    }
-}
 
 /// How an iterative obstacle set's root solve went.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,4 +1,4 @@
-//! Single sphere obstacle set (Appendix C). Twin of `shaders/sphere.wgsl` (when it exists).
+//! Single sphere obstacle set (Appendix C). Twin of `shaders/sphere.wgsl`.
 //!
 //! Contract: `p` and `s` in the sphere frame (centre at the origin), `radius > 0` (validated by
 //! [`crate::wrap::Sphere::new`]). The path lies in the plane through O, P and S and goes the
@@ -14,7 +14,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::tangency::{arc_length, is_inside, tangent_from_start, tangent_to_end, wrap_angle};
+use super::tangency::{arc_length, is_inside, tangent_from_start, tangent_length, tangent_to_end, wrap_angle};
 use super::{Status, WrapResult};
 
 /// Below this value of |OP × OS| / (|OP|·|OS|), i.e. about 1e-14 rad from collinear, the plane
@@ -48,8 +48,8 @@ pub fn wrap_sphere(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult 
     // (C.9): back to the sphere frame.
     let q = ex * q2.x + ey * q2.y;
     let t = ex * t2.x + ey * t2.y;
-    let pq = (rho_p * rho_p - radius * radius).max(0.0).sqrt();
-    let ts = (rho_s * rho_s - radius * radius).max(0.0).sqrt();
+    let pq = tangent_length(rho_p * rho_p, radius);
+    let ts = tangent_length(rho_s * rho_s, radius);
     // (C.11) in its stable form.
     WrapResult::wrapped(&[p, q, t, s], &[pq, arc_length(angle, radius), ts])
 }

@@ -19,6 +19,15 @@ pub fn is_inside(rho: f64, r: f64) -> bool {
     rho < r.abs() * (1.0 - ON_SURFACE)
 }
 
+/// The tangent length √(ρ² − R²) from a point at squared distance `rho2` from the centre to its
+/// tangent point on a circle (or sphere) of radius `|r|`: |PQ| of (C.6), (D.1) and their kin;
+/// 0 for a point on or inside the surface. WGSL twin: `tangent_length` in
+/// `shaders/tangency.wgsl`, which takes ρ and factors the difference for f32.
+#[inline(always)]
+pub fn tangent_length(rho2: f64, r: f64) -> f64 {
+    (rho2 - r * r).max(0.0).sqrt()
+}
+
 /// (B.6) The obstacle via point Q where a path that leaves `p` touches the circle of signed
 /// radius `r` centred at the origin. `None` when `p` is inside the circle (no tangent exists).
 /// A point on the circle is its own tangent point.
@@ -28,7 +37,7 @@ pub fn tangent_from_start(p: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
     if is_inside(rho2.sqrt(), r) {
         return None;
     }
-    let root = (rho2 - r * r).max(0.0).sqrt();
+    let root = tangent_length(rho2, r);
     // (B.6), with the sign of the root term read as DESIGN.md says.
     Some(Vector2::new(p.x * r * r - r * p.y * root, p.y * r * r + r * p.x * root) / rho2)
 }
@@ -41,7 +50,7 @@ pub fn tangent_to_end(s: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
     if is_inside(rho2.sqrt(), r) {
         return None;
     }
-    let root = (rho2 - r * r).max(0.0).sqrt();
+    let root = tangent_length(rho2, r);
     // (B.7), sign of the root term read as DESIGN.md says.
     Some(Vector2::new(s.x * r * r + r * s.y * root, s.y * r * r - r * s.x * root) / rho2)
 }

@@ -57,13 +57,16 @@ pub fn rel(a: f64, b: f64) -> f64 {
 
 /// The GPU for a test: when none is found, fails under `CI=true` or `MUSCLEWRAP_REQUIRE_GPU=1`
 /// and otherwise skips loudly.
-pub fn gpu_or_skip(test: &str) -> Option<musclewrap::gpu::GpuContext> {
-    gpu_of(musclewrap::gpu::BackendChoice::from_env().unwrap(), test)
+pub fn gpu_or_skip(test: &str) -> Option<musclewrap::evaluate::gpu::GpuContext> {
+    gpu_of(musclewrap::evaluate::gpu::BackendChoice::from_env().unwrap(), test)
 }
 
 /// The GPU of one backend for a test, with the same rule as [`gpu_or_skip`].
-pub fn gpu_of(choice: musclewrap::gpu::BackendChoice, test: &str) -> Option<musclewrap::gpu::GpuContext> {
-    match musclewrap::gpu::GpuContext::open(choice) {
+pub fn gpu_of(
+    choice: musclewrap::evaluate::gpu::BackendChoice,
+    test: &str,
+) -> Option<musclewrap::evaluate::gpu::GpuContext> {
+    match musclewrap::evaluate::gpu::GpuContext::open(choice) {
         Ok(Some(ctx)) => {
             eprintln!("{test}: running on {}", ctx.adapter);
             Some(ctx)
@@ -73,7 +76,7 @@ pub fn gpu_of(choice: musclewrap::gpu::BackendChoice, test: &str) -> Option<musc
                 Err(e) => e.to_string(),
                 _ => format!("no {choice:?} adapter"),
             };
-            if musclewrap::gpu::gpu_required() {
+            if musclewrap::evaluate::gpu::gpu_required() {
                 panic!("{test}: a GPU adapter is required (CI=true or MUSCLEWRAP_REQUIRE_GPU=1) but: {why}");
             }
             eprintln!("\n*** SKIPPED {test}: {why}. Install mesa-vulkan-drivers for the software adapter. ***\n");
@@ -98,7 +101,7 @@ pub struct Run {
 /// every chunk in order.
 pub fn run_all(
     model: &musclewrap::Model,
-    device: musclewrap::eval::DeviceChoice,
+    device: musclewrap::evaluate::DeviceChoice,
     grid: &[&str],
     chunk: usize,
     moments: &[usize],
@@ -106,7 +109,7 @@ pub fn run_all(
     use musclewrap::poses::{parse_grid_arg, Grid, PoseSource};
     let axes = grid.iter().map(|g| parse_grid_arg(model, g).unwrap()).collect();
     let mut source = PoseSource::Grid(Grid::new(model, axes));
-    let mut ev = musclewrap::eval::Evaluator::new(model, model.lines(), device, chunk, moments).unwrap();
+    let mut ev = musclewrap::evaluate::Evaluator::new(model, model.lines(), device, chunk, moments).unwrap();
     let (mut lengths, mut status, mut flags, mut poses, mut arms) = (vec![], vec![], vec![], vec![], vec![]);
     let mut expected_first = 0;
     let mut chunks = 0;

@@ -2,13 +2,48 @@
 //! snippet that pastes into a model file (docs/model-format.md).
 
 use std::fmt::Write;
+use std::process::ExitCode;
 
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
+use crate::fit::{self, Convergence};
+
+/// Arguments of `musclewrap fit`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The form.
+    #[arg(value_enum)]
+    pub form: Form,
+    /// A CSV of x,y,z per row (a header line is allowed); `-` for standard input.
+    pub points: String,
+    /// The line's polynomial order.
+    #[arg(long, default_value_t = 2)]
+    pub order: usize,
+    /// Hold the ellipsoid's m_x at 0, as van der Helm does for the thorax.
+    #[arg(long)]
+    pub fix_mx0: bool,
+}
+
+/// Fits the form and prints the report; exit code 1 when an iterative fit did not converge.
+pub fn run(args: &Args) -> Result<ExitCode> {
+    let points = args.points.as_str();
+    let text = if points == "-" {
+        let mut t = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut t)
+            .map_err(|source| Error::Io { path: "stdin".into(), source })?;
+        t
+    } else {
+        std::fs::read_to_string(points).map_err(|source| Error::Io { path: points.into(), source })?
+    };
+    let pts = read_points(&text, points)?;
+    let report = fit_report(args.form, &pts, args.order, args.fix_mx0)?;
+    print!("{}", report.text);
+    Ok(if report.converged { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
 
 /// The forms `musclewrap fit` takes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Form {
     /// Appendix A.
     Plane,
@@ -55,12 +90,22 @@ fn coeffs(c: &[f64]) -> String {
     format!("[{}]", c.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "))
 }
 
+/// A fit's report and whether its iterations converged (forms fitted in closed form always do).
+pub struct FitReport {
+    /// Parameters, ē, iterations and convergence, and a TOML snippet.
+    pub text: String,
+    /// Whether the fit converged.
+    pub converged: bool,
+}
+
 /// Fits `form` to `points` and returns the report: parameters, ē, iterations and convergence,
 /// and a TOML snippet (the body is left as `BODY` to fill in).
-pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bool) -> Result<String> {
+pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bool) -> Result<FitReport> {
     let mut out = String::new();
+    let mut converged = true;
     let w = &mut out;
-    let conv = |w: &mut String, c: super::Convergence| {
+    let mut conv = |w: &mut String, c: Convergence| {
+        converged &= c.converged;
         let _ = writeln!(
             w,
             "iterations: {}{}",
@@ -70,7 +115,7 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
     };
     match form {
         Form::Plane => {
-            let f = super::plane::fit_plane(points)?;
+            let f = fit::plane::fit_plane(points)?;
             let _ = writeln!(
                 w,
                 "plane (van der Helm, Appendix A)\nn: {}\nc: {}\nd: {}\nmean residual e: {:.4}",
@@ -87,7 +132,7 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
             );
         }
         Form::Sphere => {
-            let f = super::sphere::fit_sphere(points)?;
+            let f = fit::sphere::fit_sphere(points)?;
             let _ = writeln!(
                 w,
                 "sphere (van der Helm, Appendix B)\nm: {}\nr: {:.4}\nmean residual e: {:.4}",
@@ -99,7 +144,7 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
             let _ = writeln!(w, "\n# TOML: an obstacle\n[[obstacle]]\nname = \"sphere\"\nbody = \"BODY\"\ntype = \"sphere\"\nradius = {:.4}\nframe = {{ origin = {} }}", f.radius, v(&f.centre));
         }
         Form::Ellipsoid => {
-            let f = super::ellipsoid::fit_ellipsoid(points, fix_mx0)?;
+            let f = fit::ellipsoid::fit_ellipsoid(points, fix_mx0)?;
             let _ = writeln!(
                 w,
                 "ellipsoid, axes along x, y, z (van der Helm, Appendix C){}\nm: {}\na: {}\nmean residual e: {:.4}",
@@ -112,13 +157,13 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
             let _ = writeln!(w, "\n# TOML: an obstacle\n[[obstacle]]\nname = \"ellipsoid\"\nbody = \"BODY\"\ntype = \"ellipsoid\"\nradii = {}\nframe = {{ origin = {}, x = [1.0, 0.0, 0.0], z = [0.0, 0.0, 1.0] }}", v(&f.axes), v(&f.centre));
         }
         Form::Cylinder => {
-            let f = super::cylinder::fit_cylinder(points)?;
+            let f = fit::cylinder::fit_cylinder(points)?;
             let _ = writeln!(w, "cylinder (van der Helm, Appendix D)\nx0, y0, z0: {}\nd: [{:.12}, {:.12}, {:.12}]\nr: {:.4}\nmean residual e: {:.4}", v(&f.origin), f.direction.x, f.direction.y, f.direction.z, f.radius, f.residual);
             conv(w, f.convergence);
             let _ = writeln!(w, "\n# TOML: an obstacle (choose the radius's sign for the wrapping direction)\n[[obstacle]]\nname = \"cylinder\"\nbody = \"BODY\"\ntype = \"cylinder\"\nradius = {:.4}\nframe = {{ origin = {}, z = [{:.12}, {:.12}, {:.12}] }}", f.radius, v(&f.origin), f.direction.x, f.direction.y, f.direction.z);
         }
         Form::Line => {
-            let f = super::line::fit_line(points, order)?;
+            let f = fit::line::fit_line(points, order)?;
             let _ = writeln!(w, "line of order {order} (van der Helm, Appendix E), t by chord length\nt_x: {}\nt_y: {}\nt_z: {}\nmean residual e: {:.4}", coeffs(&f.coefficients[0]), coeffs(&f.coefficients[1]), coeffs(&f.coefficients[2]), f.residual);
             let _ = writeln!(
                 w,
@@ -129,5 +174,5 @@ pub fn fit_report(form: Form, points: &[Vector3<f64>], order: usize, fix_mx0: bo
             );
         }
     }
-    Ok(out)
+    Ok(FitReport { text: out, converged })
 }

@@ -1,15 +1,18 @@
 //! The GPU side: a headless wgpu context (no window, no surface), the buffer layouts shared with
-//! the WGSL kernels, and the pipelines that run them.
+//! the WGSL kernels ([`layout`]), the assembled shaders ([`shaders`]), and the executors that run
+//! them: the lean and full batch kernels over the closed-form plan ([`lean`], [`full`]) and the
+//! single cases of `musclewrap eval` ([`cases`]).
 //!
 //! Adapter choice: a hardware adapter when there is one, else a software one (Vulkan lavapipe,
 //! then GL llvmpipe). `MUSCLEWRAP_BACKEND=vulkan|gl|cpu` forces a choice (`cpu`: no GPU at all).
 
-pub mod batch;
 pub mod cases;
+pub mod full;
 pub mod layout;
 pub mod lean;
 pub mod shaders;
 
+use super::batch::Batch;
 use crate::error::{Error, Result};
 
 /// What `MUSCLEWRAP_BACKEND` asks for.
@@ -391,6 +394,61 @@ impl<S> InFlight<S> {
     /// The set the last chunk went into.
     pub fn last(&self) -> &S {
         &self.sets[1 - self.next].0
+    }
+}
+
+/// A chunk a batch runner wrote ([`lean::LeanRunner::finish_into`], [`full::FullRunner::finish_into`]).
+pub struct Finished {
+    /// Its number of poses.
+    pub n_poses: usize,
+    /// The (pose, line) of every answer that is not finite (a length, or a moment arm), for
+    /// the caller to evaluate again: what is left there is not to be read.
+    pub not_finite: Vec<(usize, usize)>,
+}
+
+/// Where a batch runner writes a chunk's answers: the whole batch's row-major (pose, line)
+/// arrays, `n_lines` lines a pose, of which the runner's lines are the columns its plan names.
+pub struct LineOutputs<'a> {
+    /// Lines a pose in the arrays.
+    pub n_lines: usize,
+    /// Length per (pose, line).
+    pub lengths: &'a mut [f64],
+    /// Status code per (pose, line).
+    pub status: &'a mut [u8],
+    /// Flags per (pose, line).
+    pub flags: &'a mut [u8],
+    /// Moment arms per (pose, line, moment coordinate); empty without them.
+    pub moment_arms: &'a mut [f64],
+}
+
+impl LineOutputs<'_> {
+    /// The arrays of `batch`.
+    pub fn of(batch: &mut Batch) -> LineOutputs<'_> {
+        LineOutputs {
+            n_lines: batch.n_lines,
+            lengths: &mut batch.lengths,
+            status: &mut batch.status,
+            flags: &mut batch.flags,
+            moment_arms: &mut batch.moment_arms,
+        }
+    }
+
+    /// An error unless the arrays hold `n_poses` poses of the lines `columns` (each below
+    /// `n_lines`) with `n_moments` moment arms each.
+    fn check(&self, n_poses: usize, columns: &[usize], n_moments: usize) -> Result<()> {
+        let evals = n_poses * self.n_lines;
+        let fits = columns.iter().all(|&c| c < self.n_lines)
+            && [self.lengths.len(), self.status.len(), self.flags.len()].iter().all(|&n| n == evals)
+            && self.moment_arms.len() == evals * n_moments;
+        match fits {
+            true => Ok(()),
+            false => Err(Error::Gpu(format!(
+                "outputs of {} values for {} lines a pose do not fit a chunk of {n_poses} poses of {} lines with {n_moments} moment arms",
+                self.lengths.len(),
+                self.n_lines,
+                columns.len()
+            ))),
+        }
     }
 }
 

@@ -1,8 +1,10 @@
-//! The lean CPU batch path: length, status and flags (no via points) of lines over one sphere
-//! or one cylinder, in the closed forms of Appendices C and D reduced to sums, square roots and
-//! a single arctangent, laid out as structure-of-arrays with no branch in the loop, so that the
-//! compiler vectorises it. f64 throughout; held to the reference ([`crate::wrap::sphere`],
-//! [`crate::wrap::cylinder`]) case by case in the tests below and in `tests/lean.rs`.
+//! The CPU batch path's kernels: length, status and flags (no via points) of wraps over one
+//! sphere or one cylinder, in the closed forms of Appendices C and D reduced to sums, square
+//! roots and a single arctangent, laid out as structure-of-arrays with no branch in the loop, so
+//! that the compiler vectorises it. f64 throughout; held to the reference
+//! ([`crate::wrap::sphere`], [`crate::wrap::cylinder`]) case by case in the tests below and in
+//! `tests/lean.rs`. WGSL twin: `shaders/lean.wgsl`, whose `lean_piece` is [`lean_piece`] here in
+//! f32 and branch-free over both sets.
 //!
 //! The reduction. With ρ_P, ρ_S the distances of P and S from the centre (the axis, for the
 //! cylinder), the tangent points sit at the angles α_P = acos(|R|/ρ_P) and α_S = acos(|R|/ρ_S)
@@ -21,10 +23,9 @@
 
 use nalgebra::Vector3;
 
-use crate::eval::flags;
+use crate::codes::{Status, PIERCES};
 use crate::frame::Frame;
-use crate::model::{ClosedForm, Line, Model, ObstacleShape};
-use crate::wrap::tangency::ON_SURFACE;
+use crate::wrap::tangency::{tangent_length, ON_SURFACE};
 
 /// Bounding points of one kind of wrap, in the obstacle frame, one entry per (pose, line).
 #[derive(Clone, Debug, Default)]
@@ -72,22 +73,22 @@ impl Endpoints {
     }
 }
 
-/// Codes of [`Lengths::code`]: [`crate::eval::status_code`] in the low bits, [`PIERCES`] above.
-pub const PIERCES: u8 = 4;
-
-/// The lean path's answers, one per entry of [`Endpoints`].
+/// The kernels' answers, one per entry of [`Endpoints`].
 #[derive(Clone, Debug, Default)]
 pub struct Lengths {
     /// Path length over the obstacle.
     pub length: Vec<f64>,
-    /// [`crate::eval::status_code`] | [`PIERCES`] when the reported straight line cuts the solid.
-    pub code: Vec<u8>,
+    /// Status code ([`Status::code`]).
+    pub status: Vec<u8>,
+    /// Flag bits: [`PIERCES`] when the reported straight line cuts the solid.
+    pub flags: Vec<u8>,
 }
 
 impl Lengths {
     fn resize(&mut self, n: usize) {
         self.length.resize(n, 0.0);
-        self.code.resize(n, 0);
+        self.status.resize(n, 0);
+        self.flags.resize(n, 0);
     }
 }
 
@@ -146,8 +147,8 @@ fn planar(rho2_p: f64, rho2_s: f64, dot: f64, cross: f64, r: f64) -> (bool, bool
     let ra = r.abs();
     let inside = rho2_p < inside_radius2(r) || rho2_s < inside_radius2(r);
     // (C.6), (C.7) / (D.1), (D.2): the tangent lengths |PQ| and |TS| in the plane.
-    let ap = (rho2_p - ra * ra).max(0.0).sqrt();
-    let as_ = (rho2_s - ra * ra).max(0.0).sqrt();
+    let ap = tangent_length(rho2_p, ra);
+    let as_ = tangent_length(rho2_s, ra);
     // e^{-i(α_P + α_S)}, magnitude ρ_P ρ_S.
     let wr = ra * ra - ap * as_;
     let wi = -ra * (ap + as_);
@@ -190,15 +191,29 @@ macro_rules! vectorised {
     };
 }
 
-vectorised! {
-/// Single sphere (Appendix C) over every entry: the sphere centred at the origin of its frame.
-pub fn sphere_lengths(e: &Endpoints, out: &mut Lengths) {
-    let n = e.len();
-    out.resize(n);
-    let (px, py, pz, sx, sy, sz, rr) = (&e.px[..n], &e.py[..n], &e.pz[..n], &e.sx[..n], &e.sy[..n], &e.sz[..n], &e.r[..n]);
-    let (length, code) = (&mut out.length[..n], &mut out.code[..n]);
-    for i in 0..n {
-        let (p, s, r) = ([px[i], py[i], pz[i]], [sx[i], sy[i], sz[i]], rr[i]);
+/// One piece's answer: its length, status code and flag bits (WGSL: `PieceOut`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PieceOut {
+    /// Path length over the obstacle.
+    pub length: f64,
+    /// Status code.
+    pub status: u8,
+    /// Flag bits.
+    pub flags: u8,
+}
+
+const STRAIGHT: u8 = Status::Straight as u8;
+const WRAPPED: u8 = Status::Wrapped as u8;
+const INSIDE: u8 = Status::Inside as u8;
+
+/// One wrap from P to S in its obstacle's frame: over the sphere centred at the origin
+/// (Appendix C) when `SPHERE`, else over the infinite cylinder about the z axis (Appendix D),
+/// turning the way the sign of its radius `r` says. The twin of `lean_piece` in
+/// `shaders/lean.wgsl`.
+#[inline(always)]
+pub fn lean_piece<const SPHERE: bool>(p: [f64; 3], s: [f64; 3], r: f64) -> PieceOut {
+    let d = [s[0] - p[0], s[1] - p[1], s[2] - p[2]];
+    if SPHERE {
         let rho2_p = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let rho2_s = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
         let dot = p[0] * s[0] + p[1] * s[1] + p[2] * s[2];
@@ -206,38 +221,32 @@ pub fn sphere_lengths(e: &Endpoints, out: &mut Lengths) {
         let c = [p[1] * s[2] - p[2] * s[1], p[2] * s[0] - p[0] * s[2], p[0] * s[1] - p[1] * s[0]];
         let cross = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
         let (inside, active, wrapped) = planar(rho2_p, rho2_s, dot, cross, r);
-        let d = [s[0] - p[0], s[1] - p[1], s[2] - p[2]];
         let straight = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         // P, O, S collinear with O outside PS (P = S included): PS misses the ball, as the
         // reference's plane test says, even for P and S on the surface.
         let wraps = active && !inside && !(cross == 0.0 && dot > 0.0);
-        length[i] = if wraps { wrapped } else { straight };
-        // A straight sphere path never cuts the ball unless an end point is inside it.
-        code[i] = if inside { 2 | PIERCES } else if wraps { 1 } else { 0 };
-    }
-}
-}
-
-vectorised! {
-/// Single cylinder (Appendix D) over every entry: the infinite cylinder about its frame's z
-/// axis, turning the way the sign of its radius says.
-pub fn cylinder_lengths(e: &Endpoints, out: &mut Lengths) {
-    let n = e.len();
-    out.resize(n);
-    let (px, py, pz, sx, sy, sz, rr) = (&e.px[..n], &e.py[..n], &e.pz[..n], &e.sx[..n], &e.sy[..n], &e.sz[..n], &e.r[..n]);
-    let (length, code) = (&mut out.length[..n], &mut out.code[..n]);
-    for i in 0..n {
-        let (p, s, r) = ([px[i], py[i], pz[i]], [sx[i], sy[i], sz[i]], rr[i]);
+        PieceOut {
+            length: if wraps { wrapped } else { straight },
+            status: if inside {
+                INSIDE
+            } else if wraps {
+                WRAPPED
+            } else {
+                STRAIGHT
+            },
+            // A straight sphere path never cuts the ball unless an end point is inside it.
+            flags: if inside { PIERCES } else { 0 },
+        }
+    } else {
         let rho2_p = p[0] * p[0] + p[1] * p[1];
         let rho2_s = s[0] * s[0] + s[1] * s[1];
         let dot = p[0] * s[0] + p[1] * s[1];
         let cross = (p[0] * s[1] - p[1] * s[0]) * r.signum();
         let (inside, active, planar_length) = planar(rho2_p, rho2_s, dot, cross, r);
-        let d = [s[0] - p[0], s[1] - p[1], s[2] - p[2]];
         // (D.3)-(D.7): the unrolled straight line.
         let wraps = active && !inside;
-        let l2 = if wraps { planar_length * planar_length + d[2] * d[2] } else { d[0] * d[0] + d[1] * d[1] + d[2] * d[2] };
-        length[i] = l2.sqrt();
+        let l2 =
+            if wraps { planar_length * planar_length + d[2] * d[2] } else { d[0] * d[0] + d[1] * d[1] + d[2] * d[2] };
         // Inactive (D.6): does the straight segment cut the cylinder? Its closest approach to
         // the axis, without a division: with P·d ∈ [−|d|², 0] the closest point is inside the
         // segment, at squared distance ρ_P² − (P·d)²/|d|²; otherwise it is an end point,
@@ -245,15 +254,53 @@ pub fn cylinder_lengths(e: &Endpoints, out: &mut Lengths) {
         let dd = d[0] * d[0] + d[1] * d[1];
         let pd = p[0] * d[0] + p[1] * d[1];
         let cuts = pd <= 0.0 && -pd <= dd && rho2_p * dd - pd * pd < inside_radius2(r) * dd;
-        code[i] = if inside { 2 | PIERCES } else if wraps { 1 } else if cuts { PIERCES } else { 0 };
+        PieceOut {
+            length: l2.sqrt(),
+            status: if inside {
+                INSIDE
+            } else if wraps {
+                WRAPPED
+            } else {
+                STRAIGHT
+            },
+            flags: if inside || (!wraps && cuts) { PIERCES } else { 0 },
+        }
     }
+}
+
+/// [`lean_piece`] over every entry of `e` into `out`.
+#[inline(always)]
+fn lean_pieces<const SPHERE: bool>(e: &Endpoints, out: &mut Lengths) {
+    let n = e.len();
+    out.resize(n);
+    let (px, py, pz, sx, sy, sz, rr) =
+        (&e.px[..n], &e.py[..n], &e.pz[..n], &e.sx[..n], &e.sy[..n], &e.sz[..n], &e.r[..n]);
+    let (length, status, flags) = (&mut out.length[..n], &mut out.status[..n], &mut out.flags[..n]);
+    for i in 0..n {
+        let a = lean_piece::<SPHERE>([px[i], py[i], pz[i]], [sx[i], sy[i], sz[i]], rr[i]);
+        (length[i], status[i], flags[i]) = (a.length, a.status, a.flags);
+    }
+}
+
+vectorised! {
+/// Single sphere (Appendix C) over every entry: the sphere centred at the origin of its frame.
+pub fn sphere_lengths(e: &Endpoints, out: &mut Lengths) {
+    lean_pieces::<true>(e, out)
+}
+}
+
+vectorised! {
+/// Single cylinder (Appendix D) over every entry: the infinite cylinder about its frame's z
+/// axis, turning the way the sign of its radius says.
+pub fn cylinder_lengths(e: &Endpoints, out: &mut Lengths) {
+    lean_pieces::<false>(e, out)
 }
 }
 
 vectorised! {
 /// P and S of the entries `range` from their bodies' frames into the obstacle's: P by `fp`,
 /// S by `fs`, each a body frame given in the obstacle frame.
-fn place(fp: &Frame, fs: &Frame, local: &Endpoints, range: std::ops::Range<usize>, e: &mut Endpoints) {
+pub fn place(fp: &Frame, fs: &Frame, local: &Endpoints, range: std::ops::Range<usize>, e: &mut Endpoints) {
     let (a, o, b, t) = (&fp.axes, &fp.origin, &fs.axes, &fs.origin);
     let r = range.clone();
     let (lpx, lpy, lpz, lsx, lsy, lsz, lr) =
@@ -274,265 +321,11 @@ fn place(fp: &Frame, fs: &Frame, local: &Endpoints, range: std::ops::Range<usize
 }
 }
 
-/// Which obstacle set a lean line wraps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum Kind {
-    Sphere = 0,
-    Cylinder = 1,
-}
-
-/// A line of fixed points with at most one sphere or cylinder between two of them.
-#[derive(Clone, Debug)]
-struct LeanLine {
-    /// Index into the evaluated lines.
-    line: usize,
-    /// The straight pieces between points on two bodies: each end as (body, point in the
-    /// body's frame).
-    segments: Vec<[(usize, Vector3<f64>); 2]>,
-    /// The length of the straight pieces with both ends on one body, the same at every pose.
-    fixed: f64,
-    /// The wrap: its kind and its entry in the [`Endpoints`] of that kind.
-    wrap: Option<(Kind, usize)>,
-}
-
-/// Entries of one kind whose P and S lie on the same two bodies and wrap the same obstacle:
-/// one transform each for the whole group.
-#[derive(Clone, Debug)]
-struct Group {
-    kind: Kind,
-    /// Indices into [`LeanPlan::pairs`] for P and S.
-    pairs: [usize; 2],
-    entries: std::ops::Range<usize>,
-}
-
-/// Lines that are one wrap plus straight pieces fixed on one body, whose lines and entries both
-/// count up by one: lines `line..line + n` take entries `entry..entry + n`, each plus its fixed
-/// length, `fixed.len()` = n.
-#[derive(Clone, Debug)]
-struct Run {
-    line: usize,
-    entry: usize,
-    fixed: Vec<f64>,
-}
-
-/// Which lines the lean path evaluates, and how.
-#[derive(Clone, Debug, Default)]
-pub struct LeanPlan {
-    lines: Vec<LeanLine>,
-    /// Per kind, the lines that are one wrap and straight pieces fixed on one body, in runs, in
-    /// the order of their entries: most lines, whose answers are the wrap's plus a constant.
-    /// [`LeanPlan::others`] indexes the rest of `lines`.
-    bare: [Vec<Run>; 2],
-    others: Vec<usize>,
-    /// (body, frame on the body) of each obstacle the lean lines wrap.
-    obstacles: Vec<(usize, Frame)>,
-    /// (body, index into `obstacles`): the body's frame in the obstacle's, once per pose.
-    pairs: Vec<(usize, usize)>,
-    groups: Vec<Group>,
-    /// P and S in their bodies' frames, and the radius, per entry of each kind.
-    local: [Endpoints; 2],
-}
-
-/// Per-thread scratch of [`LeanPlan::evaluate`].
-#[derive(Clone, Debug, Default)]
-pub struct Scratch {
-    placed: Vec<Frame>,
-    pairs: Vec<Frame>,
-    points: [Endpoints; 2],
-    out: [Lengths; 2],
-}
-
-impl LeanPlan {
-    /// Splits `which` (indices into `lines`) into the lines the lean path takes (fixed points
-    /// and at most one sphere or cylinder) and the rest, which the reference evaluates.
-    pub fn new(model: &Model, lines: &[Line], which: &[usize]) -> (LeanPlan, Vec<usize>) {
-        let mut plan = LeanPlan::default();
-        let mut rest = Vec::new();
-        let index_of = |list: &mut Vec<(usize, usize)>, key: (usize, usize)| match list.iter().position(|&k| k == key) {
-            Some(i) => i,
-            None => {
-                list.push(key);
-                list.len() - 1
-            }
-        };
-        // (line, wrap: (after, kind, group key, P, S, radius)) before entries are assigned.
-        let mut wraps = Vec::new();
-        let mut model_obstacles: Vec<usize> = Vec::new(); // parallel to plan.obstacles
-        for &l in which {
-            let Some(form) = lines[l].closed_form(model) else {
-                rest.push(l);
-                continue;
-            };
-            let (fixed, moving) = form.split_fixed();
-            let ClosedForm { points, wrap } = form;
-            let wrap = wrap.map(|(after, o)| {
-                let (kind, radius, frame) = match &model.obstacles[o].shape {
-                    ObstacleShape::Sphere { radius, frame } => (Kind::Sphere, *radius, *frame),
-                    ObstacleShape::Cylinder { radius, frame } => (Kind::Cylinder, *radius, *frame),
-                    _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
-                };
-                let oi = model_obstacles.iter().position(|&m| m == o).unwrap_or_else(|| {
-                    model_obstacles.push(o);
-                    plan.obstacles.push((model.obstacles[o].body, frame));
-                    plan.obstacles.len() - 1
-                });
-                let pp = index_of(&mut plan.pairs, (points[after].0, oi));
-                let ps = index_of(&mut plan.pairs, (points[after + 1].0, oi));
-                (after, kind, [pp, ps], points[after].1, points[after + 1].1, radius)
-            });
-            let straight = moving.into_iter().filter(|&k| wrap.is_none_or(|w| w.0 != k));
-            let segments = straight.map(|k| [points[k], points[k + 1]]).collect();
-            wraps.push(wrap);
-            plan.lines.push(LeanLine { line: l, segments, fixed, wrap: None });
-        }
-        // Entries group by group, groups in order of first appearance.
-        let mut keys: Vec<(Kind, [usize; 2])> = Vec::new();
-        for (_, kind, pairs, ..) in wraps.iter().flatten() {
-            if !keys.contains(&(*kind, *pairs)) {
-                keys.push((*kind, *pairs));
-            }
-        }
-        let mut next = [0usize; 2];
-        for (kind, pairs) in keys {
-            let k = kind as usize;
-            let start = next[k];
-            for (ll, w) in plan.lines.iter_mut().zip(&wraps) {
-                if let Some((_, wk, wp, p, s, radius)) = w {
-                    if (*wk, *wp) == (kind, pairs) {
-                        plan.local[k].resize(next[k] + 1);
-                        plan.local[k].set(next[k], p, s, *radius);
-                        ll.wrap = Some((kind, next[k]));
-                        next[k] += 1;
-                    }
-                }
-            }
-            plan.groups.push(Group { kind, pairs, entries: start..next[k] });
-        }
-        let mut bare: [Vec<(usize, usize, f64)>; 2] = Default::default();
-        for (i, ll) in plan.lines.iter().enumerate() {
-            match ll.wrap {
-                Some((kind, entry)) if ll.segments.is_empty() => bare[kind as usize].push((ll.line, entry, ll.fixed)),
-                _ => plan.others.push(i),
-            }
-        }
-        for (bare, runs) in bare.iter_mut().zip(&mut plan.bare) {
-            bare.sort_by_key(|&(_, entry, _)| entry);
-            for &(line, entry, fixed) in bare.iter() {
-                match runs.last_mut() {
-                    Some(r) if r.line + r.fixed.len() == line && r.entry + r.fixed.len() == entry => {
-                        r.fixed.push(fixed)
-                    }
-                    _ => runs.push(Run { line, entry, fixed: vec![fixed] }),
-                }
-            }
-        }
-        (plan, rest)
-    }
-
-    /// The indices of the lines the lean path takes.
-    pub fn lines(&self) -> impl Iterator<Item = usize> + '_ {
-        self.lines.iter().map(|l| l.line)
-    }
-
-    /// Whether no line takes the lean path.
-    pub fn is_empty(&self) -> bool {
-        self.lines.is_empty()
-    }
-
-    /// Evaluates every lean line at one pose with body frames `frames`, writing line l's length,
-    /// status code and flags to `length[l]`, `status[l]` and `flags[l]`
-    /// ([`crate::eval::status_code`], [`flags`]). A non-finite answer (only possible for
-    /// coordinates near 1e77, where the products of `planar` overflow: it then gives NaN) is
-    /// written as such and its line pushed onto `overflowed`, for the caller to re-evaluate.
-    pub fn evaluate(
-        &self,
-        frames: &[Frame],
-        scratch: &mut Scratch,
-        length: &mut [f64],
-        status: &mut [u8],
-        flags: &mut [u8],
-        overflowed: &mut Vec<usize>,
-    ) {
-        scratch.placed.clear();
-        scratch.placed.extend(self.obstacles.iter().map(|(body, frame)| frames[*body].compose(frame)));
-        // A body's frame in obstacle o's frame: placed(o)⁻¹ ∘ frame(body).
-        scratch.pairs.clear();
-        scratch.pairs.extend(self.pairs.iter().map(|&(body, o)| scratch.placed[o].relative(&frames[body])));
-        for k in 0..2 {
-            scratch.points[k].resize(self.local[k].len());
-        }
-        for g in &self.groups {
-            let k = g.kind as usize;
-            let (fp, fs) = (&scratch.pairs[g.pairs[0]], &scratch.pairs[g.pairs[1]]);
-            place(fp, fs, &self.local[k], g.entries.clone(), &mut scratch.points[k]);
-        }
-        sphere_lengths(&scratch.points[0], &mut scratch.out[0]);
-        cylinder_lengths(&scratch.points[1], &mut scratch.out[1]);
-        for (runs, out) in self.bare.iter().zip(&scratch.out) {
-            for run in runs {
-                if !hand_over(run, out, length, status, flags) {
-                    let lines = run.line..run.line + run.fixed.len();
-                    overflowed.extend(lines.filter(|&l| !length[l].is_finite()));
-                }
-            }
-        }
-        for ll in self.others.iter().map(|&i| &self.lines[i]) {
-            let (mut total, code) = match ll.wrap {
-                None => (0.0, 0),
-                Some((kind, entry)) => {
-                    let out = &scratch.out[kind as usize];
-                    (out.length[entry], out.code[entry])
-                }
-            };
-            // The straight pieces, those between two bodies in the root frame.
-            total += ll.fixed;
-            for [(b, p), (c, s)] in &ll.segments {
-                total += (frames[*c].to_parent(s) - frames[*b].to_parent(p)).norm();
-            }
-            let l = ll.line;
-            (length[l], status[l], flags[l]) = (total, code & 3, pierces(code));
-            if !total.is_finite() {
-                overflowed.push(l);
-            }
-        }
-    }
-}
-
-/// The lean [`flags`] of a kernel's status code.
-#[inline(always)]
-fn pierces(code: u8) -> u8 {
-    if code & PIERCES != 0 {
-        flags::PIERCES
-    } else {
-        0
-    }
-}
-
-/// The answers of a run of lines that are one wrap plus fixed pieces into the pose's row; false
-/// when one of them is not finite. Slices of the same length zipped, so that the compiler knows
-/// the row and the kernel's output apart and needs no index checks: it vectorises the loop.
-#[inline(always)]
-fn hand_over(run: &Run, out: &Lengths, length: &mut [f64], status: &mut [u8], flags: &mut [u8]) -> bool {
-    let n = run.fixed.len();
-    let (from, to) = (run.entry..run.entry + n, run.line..run.line + n);
-    let answers = out.length[from.clone()].iter().zip(&out.code[from]).zip(&run.fixed);
-    let row = length[to.clone()].iter_mut().zip(&mut status[to.clone()]).zip(&mut flags[to]);
-    let mut finite = true;
-    for (((l, s), f), ((&wrap, &code), &fixed)) in row.zip(answers) {
-        let v = fixed + wrap;
-        (*l, *s, *f) = (v, code & 3, pierces(code));
-        finite &= v.is_finite();
-    }
-    finite
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::status_code;
     use crate::wrap::cylinder::wrap_cylinder;
     use crate::wrap::sphere::wrap_sphere;
-    use crate::wrap::Status;
     use std::f64::consts::PI;
 
     #[test]
@@ -590,8 +383,8 @@ mod tests {
         v
     }
 
-    fn code(status: Status, pierces: bool) -> u8 {
-        status_code(status) | if pierces { PIERCES } else { 0 }
+    fn answer(status: Status, pierces: bool) -> (u8, u8) {
+        (status.code(), if pierces { PIERCES } else { 0 })
     }
 
     /// Twin check: the lean answers against the reference, case by case. Tolerance 1e-13 of the
@@ -620,10 +413,10 @@ mod tests {
                     let arc = w.segments()[1] / r.abs();
                     arc < 1e-12 || (PI - arc).abs() < 1e-12
                 };
-                if out.code[i] != code(w.status, w.pierces) {
+                if (out.status[i], out.flags[i]) != answer(w.status, w.pierces) {
                     // Only where the wrap angle is within rounding of 0 or 180 degrees: the
                     // lean path's own angle there, or the reference's.
-                    let lean_near = out.code[i] & 3 == 1 && {
+                    let lean_near = out.status[i] == WRAPPED && {
                         let l2 = if sphere { 0.0 } else { (s.z - p.z).powi(2) };
                         let planar = (out.length[i].powi(2) - l2).max(0.0).sqrt();
                         let tangents = (p.xy().norm_squared() - r * r).max(0.0).sqrt()
@@ -638,7 +431,8 @@ mod tests {
                         let angle = arc / r.abs();
                         angle < 1e-9 || (PI - angle).abs() < 1e-9
                     };
-                    assert!(near_boundary || lean_near, "case {i} {p:?} {s:?} r={r}: code {} vs {:?}", out.code[i], w);
+                    let got = (out.status[i], out.flags[i]);
+                    assert!(near_boundary || lean_near, "case {i} {p:?} {s:?} r={r}: {got:?} vs {w:?}");
                     continue;
                 }
                 assert!(

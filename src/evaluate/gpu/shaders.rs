@@ -3,19 +3,19 @@
 //! kernel, which needs only the shared types.
 
 /// Shared types and constants.
-pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+pub const COMMON: &str = include_str!("../../../shaders/common.wgsl");
 /// Circle tangency and the wrapping condition.
-pub const TANGENCY: &str = include_str!("../../shaders/tangency.wgsl");
+pub const TANGENCY: &str = include_str!("../../../shaders/tangency.wgsl");
 /// Single sphere.
-pub const SPHERE: &str = include_str!("../../shaders/sphere.wgsl");
+pub const SPHERE: &str = include_str!("../../../shaders/sphere.wgsl");
 /// Single cylinder (and the dispatch over kinds).
-pub const CYLINDER: &str = include_str!("../../shaders/cylinder.wgsl");
+pub const CYLINDER: &str = include_str!("../../../shaders/cylinder.wgsl");
 /// Entry points `wrap_cases` and `tangency_cases`.
-pub const CASES: &str = include_str!("../../shaders/cases.wgsl");
-/// Entry point `evaluate`.
-pub const BATCH: &str = include_str!("../../shaders/batch.wgsl");
+pub const CASES: &str = include_str!("../../../shaders/cases.wgsl");
+/// Entry point `evaluate` (the full batch kernel, with moment arms).
+pub const FULL: &str = include_str!("../../../shaders/full.wgsl");
 /// Entry point `evaluate_lean`.
-pub const LEAN: &str = include_str!("../../shaders/lean.wgsl");
+pub const LEAN: &str = include_str!("../../../shaders/lean.wgsl");
 
 /// A kernel: its name, its assembled source and its entry points.
 pub struct Kernel {
@@ -36,9 +36,9 @@ pub fn cases() -> Kernel {
     Kernel { name: "cases", source: assemble(CASES), entry_points: &["wrap_cases", "tangency_cases"] }
 }
 
-/// The batch kernel.
-pub fn batch() -> Kernel {
-    Kernel { name: "batch", source: assemble(BATCH), entry_points: &["evaluate"] }
+/// The full batch kernel: lengths, status and moment arms.
+pub fn full() -> Kernel {
+    Kernel { name: "full", source: assemble(FULL), entry_points: &["evaluate"] }
 }
 
 /// How shaders/lean.wgsl declares its pieces and their groups: storage arrays of any length.
@@ -77,7 +77,7 @@ pub fn lean(pieces: LeanPieces) -> Kernel {
 
 /// Every kernel, for the tests that compile and reflect them all.
 pub fn all() -> Vec<Kernel> {
-    vec![cases(), batch(), lean(LeanPieces::Storage), lean(LeanPieces::Uniform { pieces: 3, groups: 2 })]
+    vec![cases(), full(), lean(LeanPieces::Storage), lean(LeanPieces::Uniform { pieces: 3, groups: 2 })]
 }
 
 #[cfg(test)]

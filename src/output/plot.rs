@@ -8,9 +8,65 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::degrees;
 use crate::error::{Error, Result};
+use crate::evaluate::Batch;
 use crate::model::{Line, Model};
-use crate::sweep::Curves;
+
+/// Per-muscle curves of a 1-D sweep, for the plots.
+pub struct Curves {
+    /// The swept coordinate's name.
+    pub coordinate: String,
+    /// Its index in the model.
+    swept: usize,
+    /// Its values, degrees.
+    pub x: Vec<f64>,
+    /// Length per (pose, line).
+    pub lengths: Vec<f64>,
+    /// Moment arm per (pose, line) about the swept coordinate.
+    pub arms: Vec<f64>,
+    /// Status per (pose, line).
+    pub status: Vec<u8>,
+    /// The straight-line model's length and moment arm per (pose, line), with `--straight`.
+    pub straight: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// The most poses a 1-D sweep may have and still be plotted.
+pub const MAX_PLOTTED_POSES: usize = 100_000;
+
+impl Curves {
+    /// Empty curves over the coordinate `swept` (the sweep's first moment coordinate), with
+    /// room for the straight-line model when `straight`.
+    pub fn new(model: &Model, swept: usize, straight: bool) -> Curves {
+        Curves {
+            coordinate: model.coordinates[swept].name.clone(),
+            swept,
+            x: Vec::new(),
+            lengths: Vec::new(),
+            arms: Vec::new(),
+            status: Vec::new(),
+            straight: straight.then(|| (Vec::new(), Vec::new())),
+        }
+    }
+
+    /// Appends a chunk: its poses (row-major, radians), its results, whose first moment
+    /// coordinate is the swept one, and the straight-line model's at the same poses (lengths
+    /// and moment arms about the swept coordinate alone) when the curves have room for it.
+    pub fn push(&mut self, poses: &[f64], batch: &Batch, straight: Option<&Batch>) {
+        let (n_lines, n_m) = (batch.n_lines, batch.n_moments);
+        let n_c = poses.len() / batch.n_poses.max(1);
+        for k in 0..batch.n_poses {
+            self.x.push(degrees(poses[k * n_c + self.swept]));
+        }
+        self.lengths.extend_from_slice(&batch.lengths);
+        self.status.extend_from_slice(&batch.status);
+        self.arms.extend((0..batch.n_poses * n_lines).map(|i| batch.moment_arms[i * n_m]));
+        if let (Some((sl, sa)), Some(b)) = (self.straight.as_mut(), straight) {
+            sl.extend_from_slice(&b.lengths);
+            sa.extend_from_slice(&b.moment_arms);
+        }
+    }
+}
 
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 700;

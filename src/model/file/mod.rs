@@ -14,9 +14,9 @@ use crate::error::{Error, Result};
 use crate::frame::Frame;
 
 /// The K2 right shoulder of van der Helm et al. (1992), built into the binary.
-pub const K2_SHOULDER: &str = include_str!("../../data/k2_shoulder.toml");
+pub const K2_SHOULDER: &str = include_str!("../../../data/k2_shoulder.toml");
 /// The illustrative elbow after Garner & Pandy (2000), built into the binary.
-pub const GARNER_ELBOW: &str = include_str!("../../data/garner_elbow.toml");
+pub const GARNER_ELBOW: &str = include_str!("../../../data/garner_elbow.toml");
 
 /// The embedded K2 shoulder model, the default of `musclewrap sweep`.
 pub fn k2_shoulder() -> Result<Model> {

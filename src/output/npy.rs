@@ -1,10 +1,11 @@
 //! A streaming .npy writer (NumPy format 1.0, little-endian, C order) that writes a file whole or
 //! not at all: data goes to `NAME.partial` and is renamed into place by [`NpyWriter::finish`];
-//! dropping an unfinished writer removes the partial file.
+//! dropping an unfinished writer removes the partial file ([`Partial`]).
 
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+use super::files::Partial;
 use crate::error::{Error, Result};
 
 /// Element types the writer takes.
@@ -41,18 +42,12 @@ const HEADER: usize = 128;
 
 /// An .npy file of shape (rows, inner...), rows counted as they are written.
 pub struct NpyWriter {
-    path: PathBuf,
-    partial: PathBuf,
-    file: Option<std::io::BufWriter<std::fs::File>>,
+    target: Partial,
+    file: std::io::BufWriter<std::fs::File>,
     descr: &'static str,
     inner: Vec<usize>,
-    values: u64,
     rows: usize,
     buf: Vec<u8>,
-}
-
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io { path: path.display().to_string(), source }
 }
 
 fn header(descr: &str, shape: &[usize]) -> Vec<u8> {
@@ -73,21 +68,12 @@ impl NpyWriter {
     /// Starts `path` (written as `path.partial` until finished) for elements of type `T` and
     /// rows of shape `inner`.
     pub fn create<T: Element>(path: &Path, inner: &[usize]) -> Result<NpyWriter> {
-        let partial = path.with_extension("npy.partial");
-        let file = std::fs::File::create(&partial).map_err(io(&partial))?;
+        let target = Partial::new(path);
+        let file = std::fs::File::create(target.partial()).map_err(|e| target.error(e))?;
         let mut file = std::io::BufWriter::new(file);
         file.write_all(&header(T::DESCR, &[0].iter().chain(inner).copied().collect::<Vec<_>>()))
-            .map_err(io(&partial))?;
-        Ok(NpyWriter {
-            path: path.to_path_buf(),
-            partial,
-            file: Some(file),
-            descr: T::DESCR,
-            inner: inner.to_vec(),
-            values: 0,
-            rows: 0,
-            buf: Vec::new(),
-        })
+            .map_err(|e| target.error(e))?;
+        Ok(NpyWriter { target, file, descr: T::DESCR, inner: inner.to_vec(), rows: 0, buf: Vec::new() })
     }
 
     /// Appends `rows` whole rows of values, in C order (counted explicitly: a row may hold no
@@ -97,7 +83,7 @@ impl NpyWriter {
         let per_row: usize = self.inner.iter().product();
         if values.len() != rows * per_row {
             return Err(Error::invalid(
-                self.path.display().to_string(),
+                self.target.partial().display().to_string(),
                 values.len(),
                 format!("values for {rows} rows of {per_row}"),
             ));
@@ -107,37 +93,18 @@ impl NpyWriter {
         for v in values {
             v.put(&mut self.buf);
         }
-        self.values += values.len() as u64;
-        let file = self.file.as_mut().expect("not finished");
-        file.write_all(&self.buf).map_err(io(&self.partial))
+        self.file.write_all(&self.buf).map_err(|e| self.target.error(e))
     }
 
     /// Writes the final shape into the header and renames the file into place.
-    pub fn finish(mut self) -> Result<PathBuf> {
-        let rows = self.rows;
-        let mut file =
-            self.file.take().expect("not finished").into_inner().map_err(|e| io(&self.partial)(e.into_error()))?;
-        let shape: Vec<usize> = [rows].iter().chain(&self.inner).copied().collect();
-        file.seek(SeekFrom::Start(0)).map_err(io(&self.partial))?;
-        file.write_all(&header(self.descr, &shape)).map_err(io(&self.partial))?;
-        file.sync_all().map_err(io(&self.partial))?;
+    pub fn finish(self) -> Result<PathBuf> {
+        let NpyWriter { target, file, descr, inner, rows, .. } = self;
+        let mut file = file.into_inner().map_err(|e| target.error(e.into_error()))?;
+        let shape: Vec<usize> = [rows].iter().chain(&inner).copied().collect();
+        file.seek(SeekFrom::Start(0)).map_err(|e| target.error(e))?;
+        file.write_all(&header(descr, &shape)).map_err(|e| target.error(e))?;
+        file.sync_all().map_err(|e| target.error(e))?;
         drop(file);
-        std::fs::rename(&self.partial, &self.path).map_err(io(&self.path))?;
-        Ok(self.path.clone())
+        target.commit()
     }
-}
-
-impl Drop for NpyWriter {
-    fn drop(&mut self) {
-        if self.file.is_some() {
-            let _ = std::fs::remove_file(&self.partial);
-        }
-    }
-}
-
-/// Writes a whole small text file atomically (temporary name, then rename).
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
-    let partial = path.with_extension(format!("{}.partial", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
-    std::fs::write(&partial, contents).map_err(io(&partial))?;
-    std::fs::rename(&partial, path).map_err(io(path))
 }

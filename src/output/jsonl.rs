@@ -5,12 +5,14 @@ use nalgebra::Vector3;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, Result};
+use crate::evaluate::gpu::cases::{gpu_case, to_wrap_result, CasePipelines, Entry};
+use crate::evaluate::gpu::GpuContext;
 use crate::frame::Frame;
 use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Sphere, WrapResult};
 
 /// One parsed case: an obstacle set and its two bounding points, in the case frame.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Case {
+pub struct EvalCase {
     /// The case's `id`, echoed back as given (any JSON value; null when absent).
     pub id: Value,
     /// The obstacle set.
@@ -23,16 +25,16 @@ pub struct Case {
 
 /// Reads one case from a JSON text. On failure returns the id (when it could be read) with
 /// the error, whose message names the field.
-pub fn parse_case(line: &str) -> std::result::Result<Case, (Value, Box<Error>)> {
+pub fn parse_case(line: &str) -> std::result::Result<EvalCase, (Value, Box<Error>)> {
     let v: Value = serde_json::from_str(line)
         .map_err(|e| (Value::Null, Box::new(Error::invalid("case", short(line), e.to_string()))))?;
     let id = v.get("id").cloned().unwrap_or(Value::Null);
-    let parse = || -> Result<Case> {
+    let parse = || -> Result<EvalCase> {
         let obj = v.as_object().ok_or_else(|| Error::invalid("case", short(line), "must be a JSON object"))?;
         let obstacle = parse_obstacle(field(obj, "obstacle", "obstacle")?)?;
         let p = vec3(field(obj, "p", "p")?, "p")?;
         let s = vec3(field(obj, "s", "s")?, "s")?;
-        Ok(Case { id: id.clone(), obstacle, p, s })
+        Ok(EvalCase { id: id.clone(), obstacle, p, s })
     };
     parse().map_err(|e| (id.clone(), Box::new(e)))
 }
@@ -163,8 +165,8 @@ pub fn error_json(id: &Value, error: &Error) -> Value {
 /// line. With a GPU, sphere and cylinder cases run there (f32) and the others on the CPU
 /// reference; without, everything runs on the CPU reference.
 pub fn eval_cases<T>(
-    block: &[(T, std::result::Result<Case, Value>)],
-    gpu: Option<(&crate::gpu::GpuContext, &crate::gpu::cases::CasePipelines)>,
+    block: &[(T, std::result::Result<EvalCase, Value>)],
+    gpu: Option<(&GpuContext, &CasePipelines)>,
 ) -> Result<Vec<std::result::Result<Value, Value>>> {
     let mut answers: Vec<Option<std::result::Result<Value, Value>>> = vec![None; block.len()];
     let mut on_gpu = Vec::new();
@@ -178,7 +180,7 @@ pub fn eval_cases<T>(
             Ok(c) => c,
         };
         if gpu.is_some() {
-            if let Some(g) = crate::gpu::cases::gpu_case(&case.obstacle, &case.p, &case.s) {
+            if let Some(g) = gpu_case(&case.obstacle, &case.p, &case.s) {
                 on_gpu.push(i);
                 gpu_cases.push(g);
                 continue;
@@ -187,17 +189,17 @@ pub fn eval_cases<T>(
         answers[i] = Some(eval_case(case));
     }
     if let Some((ctx, pipes)) = gpu {
-        let out = pipes.run(ctx, crate::gpu::cases::Entry::Wrap, &gpu_cases)?;
+        let out = pipes.run(ctx, Entry::Wrap, &gpu_cases)?;
         for (&i, o) in on_gpu.iter().zip(&out) {
             let Ok(case) = &block[i].1 else { unreachable!("only parsed cases go to the GPU") };
-            let w = crate::gpu::cases::to_wrap_result(&case.obstacle, &case.p, &case.s, o);
+            let w = to_wrap_result(&case.obstacle, &case.p, &case.s, o);
             answers[i] = Some(finite_result(case, &w));
         }
     }
     Ok(answers.into_iter().map(|a| a.expect("every case answered")).collect())
 }
 
-fn eval_case(case: &Case) -> std::result::Result<Value, Value> {
+fn eval_case(case: &EvalCase) -> std::result::Result<Value, Value> {
     match case.obstacle.wrap(&case.p, &case.s) {
         Ok(w) => finite_result(case, &w),
         Err(e) => Err(error_json(&case.id, &e)),
@@ -206,7 +208,7 @@ fn eval_case(case: &Case) -> std::result::Result<Value, Value> {
 
 /// The result line, or an error line if anything came out non-finite (never expected: the
 /// line says so rather than print a NaN).
-fn finite_result(case: &Case, w: &WrapResult) -> std::result::Result<Value, Value> {
+fn finite_result(case: &EvalCase, w: &WrapResult) -> std::result::Result<Value, Value> {
     if w.length.is_finite() && w.points().iter().all(|p| p.iter().all(|c| c.is_finite())) {
         Ok(result_json(&case.id, &case.obstacle, w))
     } else {

@@ -6,6 +6,7 @@ use wgpu::util::DeviceExt;
 
 use super::layout::{vec4, GpuCase, GpuCaseOut, KIND_CYLINDER, KIND_SPHERE};
 use super::{shaders, GpuContext};
+use crate::codes::{split_word, PIERCES};
 use crate::error::Result;
 use crate::wrap::{ObstacleSet, Status, WrapResult};
 
@@ -117,8 +118,9 @@ pub fn to_wrap_result(set: &ObstacleSet, p: &Vector3<f64>, s: &Vector3<f64>, out
         ObstacleSet::Cylinder(o) => o.frame(),
         _ => unreachable!("only sets with a kernel run on the GPU"),
     };
-    let status = crate::eval::status_from_code((out.status & 0xff) as u8).unwrap_or(Status::Inside);
-    let pierces = (out.status >> 8) as u8 & crate::eval::flags::PIERCES != 0;
+    let (code, flags) = split_word(out.status);
+    let status = Status::from_code(code).unwrap_or(Status::Inside);
+    let pierces = flags & PIERCES != 0;
     let length = out.length as f64;
     if status != Status::Wrapped {
         let mut w = WrapResult::straight(*p, *s, status, pierces);

@@ -1,22 +1,20 @@
-// The batch kernel: one invocation per (pose, line). The model's lines stay resident; per pose
-// only the body frames are uploaded. Each invocation walks its line's points in the root frame,
-// wraps its obstacle (sphere or cylinder) between the points around it, and writes the length
-// and the status word. Rust twins: src/gpu/layout.rs (GpuParams, GpuLine, GpuPoint, Frame);
-// CPU twin: src/eval.rs (evaluate_line).
+// The full batch kernel: one invocation per (pose, line), lengths, status words and moment
+// arms. The model's lines stay resident; per pose only the body frames and the moment
+// coordinates' motions are uploaded. Each invocation walks its line's points in the root frame,
+// wraps its obstacle (sphere or cylinder) between the points around it, and writes the length,
+// the status word and −dL/dq per moment coordinate. Rust twins: src/evaluate/gpu/layout.rs
+// (GpuParams, GpuLine, GpuPoint, GpuMotion, GpuFrame); host: src/evaluate/gpu/full.rs; CPU
+// twins: src/evaluate/reference.rs (evaluate_line) and src/evaluate/moment_arm.rs.
 
 struct Params {
     n_poses: u32,
     n_lines: u32,
     n_bodies: u32,
-    want_contacts: u32,
     n_moments: u32,     // coordinates to take moment arms about (0: none)
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // The instantaneous motion of one coordinate at one pose: rotation about `axis` through
-// `centre`, root frame (src/moment_arm.rs, CoordinateMotion).
+// `centre`, root frame (src/kinematics/motion.rs, CoordinateMotion).
 struct Motion {
     axis: vec4<f32>,    // w unused
     centre: vec4<f32>,  // w unused
@@ -48,10 +46,9 @@ struct Point {
 @group(0) @binding(3) var<storage, read> bodies: array<Frame>;     // n_poses × n_bodies
 @group(0) @binding(4) var<storage, read_write> out_length: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out_status: array<u32>;
-@group(0) @binding(6) var<storage, read_write> out_contacts: array<vec4<f32>>; // 2 per evaluation when wanted
-@group(0) @binding(7) var<storage, read> motions: array<Motion>;     // n_poses × n_moments
-@group(0) @binding(8) var<storage, read> body_masks: array<u32>;     // bit k: moment coordinate k moves the body
-@group(0) @binding(9) var<storage, read_write> out_moments: array<f32>; // n_evaluations × n_moments
+@group(0) @binding(6) var<storage, read> motions: array<Motion>;     // n_poses × n_moments
+@group(0) @binding(7) var<storage, read> body_masks: array<u32>;     // bit k: moment coordinate k moves the body
+@group(0) @binding(8) var<storage, read_write> out_moments: array<f32>; // n_evaluations × n_moments
 
 // Velocity of the point x of `body` under moment coordinate k at `pose`.
 fn velocity(pose: u32, k: u32, body: u32, x: vec3<f32>) -> vec3<f32> {
@@ -90,10 +87,8 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
     var length = 0.0;
     var status = STATUS_STRAIGHT;
     var flags = 0u;
-    var q = vec3<f32>(0.0);
-    var t = vec3<f32>(0.0);
     // dL/dq per moment coordinate: the straight pieces' directions against their ends'
-    // velocities (src/moment_arm.rs); arcs ride on their rigid obstacle and add nothing.
+    // velocities (src/evaluate/moment_arm.rs); arcs ride on their rigid obstacle and add nothing.
     var dl: array<f32, 32>;
     var prev_point = points[line.first_point];
     var prev = world_point(pose, prev_point);
@@ -109,9 +104,9 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
             length = length + w.length;
             status = max(status, w.status);
             flags = flags | select(0u, FLAG_PIERCES, w.pierces);
-            q = frame_to_parent(b, frame_to_parent(line.frame, w.q));
-            t = frame_to_parent(b, frame_to_parent(line.frame, w.t));
             if (params.n_moments > 0u) {
+                let q = frame_to_parent(b, frame_to_parent(line.frame, w.q));
+                let t = frame_to_parent(b, frame_to_parent(line.frame, w.t));
                 if (w.status == STATUS_WRAPPED) {
                     add_piece(pose, prev, prev_point.body, q, line.obstacle_body, &dl);
                     add_piece(pose, t, line.obstacle_body, next, next_point.body, &dl);
@@ -133,8 +128,4 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
     }
     out_length[i] = length;
     out_status[i] = status | (flags << 8u);
-    if (params.want_contacts != 0u) {
-        out_contacts[2u * i] = vec4<f32>(q, 0.0);
-        out_contacts[2u * i + 1u] = vec4<f32>(t, 0.0);
-    }
 }

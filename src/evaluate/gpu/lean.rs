@@ -1,28 +1,27 @@
 //! The lean batch kernel's host side (`shaders/lean.wgsl`): lengths and status of the lines of
-//! [`Line::closed_form`], nothing else. The lines stay resident as runs of pieces (a straight
+//! the closed-form plan ([`Plan`]), nothing else. The lines stay resident as runs of pieces (a straight
 //! segment between points on two bodies, or a wrap over one sphere or cylinder), grouped by the
 //! frames their end points need, in uniform buffers where they fit one, else in storage
 //! ([`LeanPieces`]); per chunk of poses the host uploads one table of rigid transforms per pose
 //! (every frame a piece needs its end points in, from the body frames), reads back one length
 //! and one status word per (piece, pose) and sums each line's pieces in f64, with its length
 //! between points fixed on one body, measured once. Two sets of buffers are in flight, as for
-//! the full kernel ([`super::batch::BatchRunner`]), which the evaluator takes when moment arms
+//! the full kernel ([`super::full::FullRunner`]), which the evaluator takes when moment arms
 //! are wanted.
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
-use super::layout::{vec4, GpuGroup, GpuLeanParams, GpuPiece, GpuRigid, KIND_CYLINDER, KIND_NONE, KIND_SPHERE};
+use super::layout::{kind_code, vec4, GpuGroup, GpuLeanParams, GpuPiece, GpuRigid};
 use super::shaders::{self, LeanPieces};
-use super::{GpuContext, InFlight};
+use super::{Finished, GpuContext, InFlight, LineOutputs};
+use crate::codes::{combine_words, split_word};
 use crate::error::{Error, Result};
+use crate::evaluate::plan::{FrameTable, Plan};
 use crate::frame::Frame;
 use crate::kinematics::FrameCache;
-use crate::model::{Line, Model, ObstacleShape};
+use crate::model::Model;
 use nalgebra::Vector3;
-
-/// A frame fixed on a body: the body and the frame in the body's frame.
-type Placed = (usize, Frame);
 
 /// [`GpuGroup`]'s `frame_p` / `frame_s` for end points given in their pieces' frame already
 /// (`FIXED` in shaders/lean.wgsl): they sit on the body of the obstacle they wrap, or of the
@@ -36,95 +35,67 @@ pub const UNIFORM_PIECE_BYTES: u64 = 64 * 1024;
 /// The resident description of the lean lines and of their per-pose frame table.
 #[derive(Clone, Debug, Default)]
 pub struct LeanLines {
+    /// The column of each line in the outputs (its index among the evaluated lines).
+    columns: Vec<usize>,
     /// The slots of each line's pieces, which [`LeanLines::rows`] takes to rows of the
     /// kernel's outputs.
     lines: Vec<std::ops::Range<usize>>,
     /// The row of the kernel's outputs (the place in `pieces`) of each slot.
     rows: Vec<usize>,
     /// Each line's length between points fixed on one body, the same at every pose: its
-    /// straight segments with both ends on one body, measured here once and not in the kernel.
+    /// straight segments with both ends on one body, measured once and not in the kernel.
     fixed: Vec<f64>,
     /// The pieces in the kernel's order: group by group.
     pieces: Vec<GpuPiece>,
     groups: Vec<GpuGroup>,
-    /// Frames fixed on bodies that the table is built from, each placed once per pose.
-    placed: Vec<Placed>,
-    /// Table entry k is placed[y]⁻¹ ∘ placed[x], for (x, y) = table[k].
-    table: Vec<(usize, usize)>,
+    /// The frames a pose's table holds: each piece's end points into its frame.
+    table: FrameTable,
 }
 
 impl LeanLines {
-    /// The pieces of `lines`, each of which must have a closed form.
-    pub fn new(model: &Model, lines: &[Line]) -> Result<LeanLines> {
-        let mut plan = LeanLines::default();
+    /// The pieces of the plan's lines.
+    pub fn new(plan: &Plan) -> LeanLines {
+        let mut lean = LeanLines::default();
         // The pieces in the order of the lines (their slots), each with its group's key: the two
         // table entries it needs and its kind.
         let mut by_slot: Vec<((u32, u32, u32), GpuPiece)> = Vec::new();
-        for line in lines {
-            let form = line.closed_form(model).ok_or_else(|| {
-                Error::Gpu(format!(
-                    "line {} of muscle {} has no closed form for the lean kernel",
-                    line.index_in_muscle, line.muscle
-                ))
-            })?;
-            let (first, (fixed, moving)) = (by_slot.len(), form.split_fixed());
-            for k in moving {
-                let ((body_p, p), (body_s, s)) = (form.points[k], form.points[k + 1]);
-                let wrap = form.wrap.filter(|&(after, _)| after == k).map(|(_, o)| &model.obstacles[o]);
+        for line in &plan.lines {
+            let first = by_slot.len();
+            for piece in &line.pieces {
+                let ((body_p, p), (body_s, s)) = (piece.p, piece.s);
                 // A wrap in its obstacle's frame; a straight segment in P's body frame.
-                let (kind, radius, y) = match wrap {
-                    None => (KIND_NONE, 0.0, (body_p, Frame::IDENTITY)),
-                    Some(o) => match &o.shape {
-                        ObstacleShape::Sphere { radius, frame } => (KIND_SPHERE, *radius, (o.body, *frame)),
-                        ObstacleShape::Cylinder { radius, frame } => (KIND_CYLINDER, *radius, (o.body, *frame)),
-                        _ => unreachable!("a closed-form line wraps a sphere or a cylinder"),
-                    },
+                let (radius, y) = match piece.wrap {
+                    None => (0.0, (body_p, Frame::IDENTITY)),
+                    Some(w) => (w.radius, (w.body, w.frame)),
                 };
                 // An end point on the frame's own body is fixed in it: placed here, once.
                 let mut end = |body: usize, x: Vector3<f64>| match body == y.0 {
                     true => (FIXED, y.1.to_local(&x)),
-                    false => {
-                        let (xb, yb) = (plan.place((body, Frame::IDENTITY)), plan.place(y));
-                        (plan.entry((xb, yb)), x)
-                    }
+                    false => (lean.table.entry((body, Frame::IDENTITY), y) as u32, x),
                 };
                 let ((frame_p, p), (frame_s, s)) = (end(body_p, p), end(body_s, s));
-                let piece = GpuPiece { p: [p.x as f32, p.y as f32, p.z as f32, radius as f32], s: vec4(&s) };
-                by_slot.push(((frame_p, frame_s, kind), piece));
+                let piece_gpu = GpuPiece { p: [p.x as f32, p.y as f32, p.z as f32, radius as f32], s: vec4(&s) };
+                by_slot.push(((frame_p, frame_s, kind_code(piece.wrap.map(|w| w.kind))), piece_gpu));
             }
-            plan.lines.push(first..by_slot.len());
-            plan.fixed.push(fixed);
+            lean.columns.push(line.line);
+            lean.lines.push(first..by_slot.len());
+            lean.fixed.push(line.fixed);
         }
         // Grouped by their frames and kind, so that the kernel loads each frame of a pose once
         // and its pieces hold nothing a whole group shares.
         let mut order: Vec<usize> = (0..by_slot.len()).collect();
         order.sort_by_key(|&slot| (by_slot[slot].0, slot));
-        plan.rows = vec![0; by_slot.len()];
+        lean.rows = vec![0; by_slot.len()];
         for (row, &slot) in order.iter().enumerate() {
             let ((frame_p, frame_s, kind), piece) = by_slot[slot];
-            match plan.groups.last_mut() {
+            match lean.groups.last_mut() {
                 Some(g) if (g.frame_p, g.frame_s, g.kind) == (frame_p, frame_s, kind) => g.end += 1,
-                _ => plan.groups.push(GpuGroup { frame_p, frame_s, kind, end: row as u32 + 1 }),
+                _ => lean.groups.push(GpuGroup { frame_p, frame_s, kind, end: row as u32 + 1 }),
             }
-            plan.pieces.push(piece);
-            plan.rows[slot] = row;
+            lean.pieces.push(piece);
+            lean.rows[slot] = row;
         }
-        Ok(plan)
-    }
-
-    fn place(&mut self, key: Placed) -> usize {
-        self.placed.iter().position(|p| *p == key).unwrap_or_else(|| {
-            self.placed.push(key);
-            self.placed.len() - 1
-        })
-    }
-
-    fn entry(&mut self, key: (usize, usize)) -> u32 {
-        let k = self.table.iter().position(|&t| t == key).unwrap_or_else(|| {
-            self.table.push(key);
-            self.table.len() - 1
-        });
-        k as u32
+        lean
     }
 
     /// Frames in each pose's table.
@@ -132,28 +103,12 @@ impl LeanLines {
         self.table.len()
     }
 
-    /// Writes the table of one pose with body frames `frames` into `out`.
-    fn fill_table(&self, frames: &[Frame], placed: &mut Vec<Frame>, out: &mut [GpuRigid]) {
-        placed.clear();
-        placed.extend(self.placed.iter().map(|(body, f)| {
-            if *f == Frame::IDENTITY {
-                frames[*body]
-            } else {
-                frames[*body].compose(f)
-            }
-        }));
-        for (o, &(x, y)) in out.iter_mut().zip(&self.table) {
-            let (a, b) = (&placed[y], &placed[x]);
-            *o = GpuRigid::from(&a.relative(b));
-        }
-    }
-
     /// Per (pose, line): its fixed length plus the sum of its pieces' lengths (f64), their
     /// highest status and the union of their flags, from the kernel's answers per (piece,
     /// pose), written straight into `out`. Returns the (pose, column) of every line whose sum
     /// is not finite (its status and flags are left unwritten there).
     fn write_lines(&self, lengths: &[f32], words: &[u32], out: LineOutputs<'_>) -> Vec<(usize, usize)> {
-        let LineOutputs { n_lines, columns, lengths: out_lengths, status: out_status, flags: out_flags } = out;
+        let LineOutputs { n_lines, lengths: out_lengths, status: out_status, flags: out_flags, .. } = out;
         if self.lines.is_empty() || n_lines == 0 {
             return Vec::new();
         }
@@ -171,7 +126,7 @@ impl LeanLines {
                 let (first, n) = (b * BLOCK, length.len() / n_lines);
                 let (mut sum, mut word) = ([0.0f64; BLOCK], [0u32; BLOCK]);
                 let mut not_finite = Vec::new();
-                for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(columns) {
+                for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(&self.columns) {
                     sum[..n].fill(fixed);
                     word[..n].fill(0);
                     for j in range.clone() {
@@ -180,14 +135,14 @@ impl LeanLines {
                             sum.iter_mut().zip(&mut word).zip(lengths[row.clone()].iter().zip(&words[row]))
                         {
                             *s += l as f64;
-                            *w = (*w & 0xff).max(x & 0xff) | ((*w | x) & 0xff00);
+                            *w = combine_words(*w, x);
                         }
                     }
                     for (k, (&s, &w)) in sum[..n].iter().zip(&word[..n]).enumerate() {
                         let i = k * n_lines + c;
                         length[i] = s;
                         if s.is_finite() {
-                            (status[i], flags[i]) = ((w & 0xff) as u8, (w >> 8) as u8);
+                            (status[i], flags[i]) = split_word(w);
                         } else {
                             not_finite.push((first + k, c));
                         }
@@ -200,31 +155,6 @@ impl LeanLines {
                 a
             })
     }
-}
-
-/// A chunk [`LeanRunner::finish_into`] wrote.
-pub struct Finished {
-    /// Its number of poses.
-    pub n_poses: usize,
-    /// The (pose, column) of every answer that is not finite, for the caller to evaluate
-    /// again: their status and flags are left unwritten.
-    pub not_finite: Vec<(usize, usize)>,
-}
-
-/// Where [`LeanRunner::finish_into`] writes a chunk's answers: the whole batch's row-major
-/// (pose, line) arrays, `n_lines` lines a pose, of which the runner's lines are the columns
-/// `columns`, in the order the runner was given them.
-pub struct LineOutputs<'a> {
-    /// Lines a pose in the arrays.
-    pub n_lines: usize,
-    /// The column of each of the runner's lines.
-    pub columns: &'a [usize],
-    /// Length per (pose, line).
-    pub lengths: &'a mut [f64],
-    /// Status code per (pose, line).
-    pub status: &'a mut [u8],
-    /// Flags per (pose, line).
-    pub flags: &'a mut [u8],
 }
 
 struct Slot {
@@ -257,10 +187,10 @@ pub struct LeanRunner {
 }
 
 impl LeanRunner {
-    /// Uploads `lines` (each of which must have a closed form: an error names the first that
-    /// has not) and sizes chunks of at most `max_poses` poses to the device's limits.
-    pub fn new(ctx: &GpuContext, model: &Model, lines: &[Line], max_poses: usize) -> Result<LeanRunner> {
-        let plan = LeanLines::new(model, lines)?;
+    /// Uploads the lines of `plan` and sizes chunks of at most `max_poses` poses to the device's
+    /// limits.
+    pub fn new(ctx: &GpuContext, plan: &Plan, max_poses: usize) -> Result<LeanRunner> {
+        let plan = LeanLines::new(plan);
         let (per_pose, n_pieces) = (plan.frames_per_pose(), plan.pieces.len().max(1));
         let binding = ctx.max_storage_binding();
         let per_pose_bytes = ((per_pose * std::mem::size_of::<GpuRigid>()).max(n_pieces * 4)) as u64;
@@ -386,11 +316,12 @@ impl LeanRunner {
         let per_pose = self.plan.frames_per_pose();
         self.table.resize(n_poses * per_pose, GpuRigid::default());
         if per_pose > 0 {
-            let plan = &self.plan;
+            let table = &self.plan.table;
             self.table.par_chunks_mut(per_pose).enumerate().for_each_init(
                 Default::default,
                 |(placed, cache): &mut (Vec<Frame>, FrameCache), (k, out)| {
-                    plan.fill_table(cache.frames(model, &poses[k * n..(k + 1) * n]), placed, out)
+                    let frames = cache.frames(model, &poses[k * n..(k + 1) * n]);
+                    table.fill(frames, placed, |e, f| out[e] = GpuRigid::from(&f))
                 },
             );
         }
@@ -421,13 +352,9 @@ impl LeanRunner {
         repeats: usize,
     ) -> Result<f64> {
         self.start(ctx, model, poses, n_poses)?;
-        let n_lines = self.plan.lines.len();
-        let columns: Vec<usize> = (0..n_lines).collect();
-        let (mut lengths, mut status, mut flags) =
-            (vec![0.0; n_poses * n_lines], vec![0; n_poses * n_lines], vec![0; n_poses * n_lines]);
-        let outputs =
-            LineOutputs { n_lines, columns: &columns, lengths: &mut lengths, status: &mut status, flags: &mut flags };
-        self.finish_into(ctx, outputs)?;
+        let n_lines = self.plan.columns.iter().max().map_or(0, |&c| c + 1);
+        let mut batch = crate::evaluate::batch::Batch::zeros(n_poses, n_lines, 0);
+        self.finish_into(ctx, LineOutputs::of(&mut batch))?;
         let slot = self.slots.last();
         ctx.time_dispatches(&self.pipeline, &slot.bind, self.dispatch(ctx, n_poses).0, repeats)
     }
@@ -439,17 +366,7 @@ impl LeanRunner {
         let Some(n_poses) = self.slots.oldest_poses() else {
             return Ok(None);
         };
-        if out.columns.len() != self.plan.lines.len()
-            || out.columns.iter().any(|&c| c >= out.n_lines)
-            || [out.lengths.len(), out.status.len(), out.flags.len()].iter().any(|&n| n != n_poses * out.n_lines)
-        {
-            return Err(Error::Gpu(format!(
-                "outputs for {} lines of {} poses do not fit a chunk of {n_poses} poses and {} lines",
-                out.columns.len(),
-                out.lengths.len() / out.n_lines.max(1),
-                self.plan.lines.len()
-            )));
-        }
+        out.check(n_poses, &self.plan.columns, 0)?;
         let Some((slot, n_poses, index)) = self.slots.oldest() else {
             return Ok(None);
         };

@@ -9,81 +9,15 @@
 //! the bounding points' velocities relative to the obstacle; with a double cylinder whose
 //! cylinders sit on different bodies, the segment GH carries their relative motion.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::Vector3;
 
-use crate::eval::evaluate_line;
+use super::reference::evaluate_line;
+use crate::codes::Status;
 use crate::frame::Frame;
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, Piece};
-use crate::model::{Joint, Line, Model, ObstacleShape};
-use crate::wrap::{ObstacleSet, Status, WrapResult};
-
-/// The instantaneous motion a coordinate gives its body and every body below it: rotation
-/// about `axis` through `centre`, both in the root frame.
-#[derive(Clone, Copy, Debug)]
-pub struct CoordinateMotion {
-    /// Unit axis of rotation, root frame.
-    pub axis: Vector3<f64>,
-    /// A point on the axis, root frame.
-    pub centre: Vector3<f64>,
-    /// The body whose joint the coordinate drives.
-    pub body: usize,
-}
-
-/// The motion of every coordinate at pose `q` (body frames `frames`).
-pub fn coordinate_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
-    let mut out =
-        vec![CoordinateMotion { axis: Vector3::zeros(), centre: Vector3::zeros(), body: 0 }; model.coordinates.len()];
-    for (b, body) in model.bodies.iter().enumerate() {
-        let Some(parent) = body.parent else { continue };
-        let f = &frames[parent];
-        match &body.joint {
-            Joint::Hinge { centre, axis, coordinate, .. } => {
-                out[*coordinate] =
-                    CoordinateMotion { axis: f.axes * axis.into_inner(), centre: f.to_parent(centre), body: b };
-            }
-            Joint::Ball { centre, axes, sequence, extrinsic, coordinates, .. } => {
-                let r = |k: usize| -> Matrix3<f64> {
-                    Rotation3::from_axis_angle(&sequence[k].unit(), q[coordinates[k]]).into_inner()
-                };
-                let e = |k: usize| sequence[k].unit().into_inner();
-                // Intrinsic R = R1 R2 R3: coordinate k turns about (R1 … R_{k−1}) e_k; extrinsic
-                // R = R3 R2 R1: about (R3 … R_{k+1}) e_k; both in the joint frame A.
-                let local = if *extrinsic {
-                    [r(2) * r(1) * e(0), r(2) * e(1), e(2)]
-                } else {
-                    [e(0), r(0) * e(1), r(0) * r(1) * e(2)]
-                };
-                for k in 0..3 {
-                    out[coordinates[k]] =
-                        CoordinateMotion { axis: f.axes * axes * local[k], centre: f.to_parent(centre), body: b };
-                }
-            }
-            Joint::Root | Joint::Fixed { .. } => {}
-        }
-    }
-    out
-}
-
-/// Whether `body` is `ancestor` or lies below it in the tree.
-pub fn moves_with(model: &Model, mut body: usize, ancestor: usize) -> bool {
-    loop {
-        if body == ancestor {
-            return true;
-        }
-        match model.bodies[body].parent {
-            Some(p) => body = p,
-            None => return false,
-        }
-    }
-}
-
-fn velocity(model: &Model, m: &CoordinateMotion, body: usize, x: &Vector3<f64>) -> Vector3<f64> {
-    if moves_with(model, body, m.body) {
-        m.axis.cross(&(x - m.centre))
-    } else {
-        Vector3::zeros()
-    }
-}
+use crate::kinematics::motion::velocity;
+use crate::kinematics::{body_frames, coordinate_motions, place_obstacles, visit_pieces, CoordinateMotion, LinePiece};
+use crate::model::{Line, Model, ObstacleShape};
+use crate::wrap::{ObstacleSet, WrapResult};
 
 /// The straight pieces of a wrapped path, as index pairs into its points: P–Q and T–S, and G–H
 /// for a double cylinder; arcs in between.
@@ -148,8 +82,8 @@ pub fn moment_arms_placed(
         }
     };
     visit_pieces(line, q, frames, placed, |piece| match piece {
-        Piece::Straight(a, b) => add(&a.x, a.body, &b.x, b.body),
-        Piece::Wrap { obstacle, placed: set, p, s } => {
+        LinePiece::Straight(a, b) => add(&a.x, a.body, &b.x, b.body),
+        LinePiece::Wrap { obstacle, placed: set, p, s } => {
             let w = set.wrap_finite(&p.x, &s.x);
             let points = w.points();
             let bodies = point_bodies(model, obstacle, &w, p.body, s.body);

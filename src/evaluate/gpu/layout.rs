@@ -1,11 +1,13 @@
 //! Buffer element types shared with the WGSL kernels, each `#[repr(C)]` and `Pod`, padded by
 //! hand to 16 bytes, with its size asserted. WGSL twins: `shaders/common.wgsl` (Frame),
-//! `shaders/cases.wgsl` (Case, CaseOut), `shaders/batch.wgsl` (Params, LineDesc, Point). A test
-//! reflects the shaders with naga and checks every size and member offset against these.
+//! `shaders/cases.wgsl` (Case, CaseOut), `shaders/full.wgsl` (Params, LineDesc, Point, Motion),
+//! `shaders/lean.wgsl` (LeanParams, Group, Rigid, Piece). A test reflects the shaders with naga
+//! and checks every size and member offset against these.
 
 use bytemuck::{Pod, Zeroable};
 use nalgebra::Vector3;
 
+use crate::evaluate::plan::WrapKind;
 use crate::frame::Frame;
 
 /// Obstacle kind: no obstacle (a straight line).
@@ -14,6 +16,15 @@ pub const KIND_NONE: u32 = 0;
 pub const KIND_SPHERE: u32 = 1;
 /// Obstacle kind: single cylinder.
 pub const KIND_CYLINDER: u32 = 2;
+
+/// The `KIND_*` of a piece or line that wraps `kind`, or none.
+pub fn kind_code(kind: Option<WrapKind>) -> u32 {
+    match kind {
+        None => KIND_NONE,
+        Some(WrapKind::Sphere) => KIND_SPHERE,
+        Some(WrapKind::Cylinder) => KIND_CYLINDER,
+    }
+}
 
 /// `wrap_after` of a line without an obstacle.
 pub const NO_OBSTACLE: u32 = u32::MAX;
@@ -79,7 +90,7 @@ pub struct GpuCaseOut {
 }
 const _: () = assert!(std::mem::size_of::<GpuCaseOut>() == 48);
 
-/// WGSL `Params` (shaders/batch.wgsl), a uniform.
+/// WGSL `Params` (shaders/full.wgsl), a uniform.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuParams {
@@ -89,16 +100,12 @@ pub struct GpuParams {
     pub n_lines: u32,
     /// Bodies per pose.
     pub n_bodies: u32,
-    /// 1 to write the contact points Q and T.
-    pub want_contacts: u32,
     /// Coordinates to take moment arms about (at most [`MAX_MOMENTS`]).
     pub n_moments: u32,
-    /// Padding.
-    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<GpuParams>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuParams>() == 16);
 
-/// The most coordinates the batch kernel takes moment arms about in one run (the length of its
+/// The most coordinates the full kernel takes moment arms about in one run (the length of its
 /// `dl` array and of a body's bit mask).
 pub const MAX_MOMENTS: usize = 32;
 

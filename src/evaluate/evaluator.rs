@@ -1,0 +1,340 @@
+//! One entry point over CPU and GPU, [`Evaluator`]: the closed-form lines ([`super::plan`]) run
+//! on the GPU when there is one, else on the CPU batch path; the others on the f64 reference in
+//! the same call; the answers merged in line order, chunk by chunk. It prints nothing: what the
+//! caller should know (a software adapter passed by, lines without a GPU kernel) it keeps as
+//! [`Evaluator::notes`].
+
+use super::batch::{Batch, Chunk};
+use super::cpu::{self, CpuPlan};
+use super::gpu::full::FullRunner;
+use super::gpu::lean::LeanRunner;
+use super::gpu::{AdapterSummary, BackendChoice, Finished, GpuContext, LineOutputs};
+use super::moment_arm::moment_arms;
+use super::plan::Plan;
+use super::reference::evaluate_line;
+use crate::error::{Error, Result};
+use crate::kinematics::body_frames;
+use crate::model::{Line, LineElement, Model};
+use crate::poses::PoseSource;
+
+/// Where [`Evaluator`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceChoice {
+    /// A hardware GPU when one is found, else the CPU; a software adapter (lavapipe, llvmpipe)
+    /// only when `MUSCLEWRAP_BACKEND` names its backend.
+    Auto,
+    /// The GPU, or an error when there is none.
+    Gpu,
+    /// The CPU only: the lean path ([`crate::lean`]) for lines over one sphere or cylinder, the
+    /// f64 reference for the rest.
+    Cpu,
+}
+
+/// Evaluations in a chunk on a software adapter (lavapipe, llvmpipe), which computes on the
+/// host's cores and memory: chunks whose buffers stay in cache, and in memory the allocator
+/// reuses rather than maps afresh, ran the lean path end to end 14 % faster on lavapipe than
+/// chunks of 65,536 poses (40.6 against 47.0 ns/eval, 64 cylinder lines; 5 % on the K2 lines).
+pub const SOFTWARE_CHUNK_EVALUATIONS: usize = 1 << 18;
+
+/// The kernel the GPU lines run on.
+enum Runner {
+    /// Lengths and status only (shaders/lean.wgsl): runs without moment arms.
+    Lean(Box<LeanRunner>),
+    /// With moment arms (shaders/full.wgsl).
+    Full(Box<FullRunner>),
+}
+
+impl Runner {
+    fn max_poses(&self) -> usize {
+        match self {
+            Runner::Lean(r) => r.max_poses(),
+            Runner::Full(r) => r.max_poses(),
+        }
+    }
+}
+
+struct GpuPart {
+    ctx: GpuContext,
+    runner: Runner,
+    /// GPU results that came back non-finite and were evaluated again on the CPU.
+    fallbacks: usize,
+}
+
+/// One entry point over CPU and GPU: lines whose obstacle set has a GPU kernel run there, the
+/// others on the CPU reference in the same call, merged in line order.
+pub struct Evaluator<'m> {
+    model: &'m Model,
+    lines: Vec<Line>,
+    gpu: Option<GpuPart>,
+    /// The lines on the GPU, when there is one.
+    on_gpu: Vec<usize>,
+    /// The closed-form lines on the CPU (none when there is a GPU).
+    cpu: CpuPlan,
+    /// The other lines: the reference.
+    on_reference: Vec<usize>,
+    moments: Vec<usize>,
+    notes: Vec<String>,
+}
+
+impl<'m> Evaluator<'m> {
+    /// An evaluator of `lines` of `model`, with moment arms about the coordinates `moments`.
+    /// With the GPU, the lines stay resident on it and chunks take at most `max_chunk_poses`
+    /// poses (fewer where the device's limits say so).
+    pub fn new(
+        model: &'m Model,
+        lines: Vec<Line>,
+        choice: DeviceChoice,
+        max_chunk_poses: usize,
+        moments: &[usize],
+    ) -> Result<Evaluator<'m>> {
+        let all: Vec<usize> = (0..lines.len()).collect();
+        let (plan, rest) = Plan::new(model, &lines, &all);
+        let mut ev = Evaluator {
+            model,
+            lines,
+            gpu: None,
+            on_gpu: Vec::new(),
+            cpu: CpuPlan::default(),
+            on_reference: rest,
+            moments: moments.to_vec(),
+            notes: Vec::new(),
+        };
+        let ctx = match choice {
+            DeviceChoice::Cpu => None,
+            DeviceChoice::Auto => match GpuContext::from_env()? {
+                // A software adapter runs the kernels on these same CPU cores, slower than the
+                // CPU path (BENCHMARKS.md): auto takes it only when MUSCLEWRAP_BACKEND asks.
+                Some(ctx) if ctx.adapter.is_software() && BackendChoice::from_env()? == BackendChoice::Auto => {
+                    ev.notes.push(format!(
+                        "{} is a software adapter, slower than the CPU path; evaluating on the CPU (--device gpu forces it)",
+                        ctx.adapter
+                    ));
+                    None
+                }
+                other => other,
+            },
+            DeviceChoice::Gpu => Some(GpuContext::from_env()?.ok_or_else(|| {
+                Error::Gpu(
+                    "no GPU adapter found (install mesa-vulkan-drivers for the software one, or use --device cpu)"
+                        .into(),
+                )
+            })?),
+        };
+        let Some(ctx) = ctx else {
+            ev.cpu = CpuPlan::new(&plan);
+            return Ok(ev);
+        };
+        // A software adapter's chunks hold at most SOFTWARE_CHUNK_EVALUATIONS, and its buffers
+        // (host memory) are sized for no more.
+        let max_chunk_poses = match ctx.adapter.is_software() {
+            true => max_chunk_poses.min(SOFTWARE_CHUNK_EVALUATIONS / plan.lines.len().max(1)),
+            false => max_chunk_poses,
+        }
+        .max(1);
+        let runner = match ev.moments.is_empty() {
+            true => LeanRunner::new(&ctx, &plan, max_chunk_poses).map(|r| Runner::Lean(Box::new(r))),
+            false => {
+                FullRunner::new(&ctx, model, &plan, max_chunk_poses, &ev.moments).map(|r| Runner::Full(Box::new(r)))
+            }
+        };
+        match runner {
+            Ok(runner) => {
+                ev.on_gpu = plan.lines.iter().map(|l| l.line).collect();
+                ev.gpu = Some(GpuPart { ctx, runner, fallbacks: 0 });
+                if !ev.on_reference.is_empty() {
+                    ev.notes.push(ev.reference_note());
+                }
+            }
+            // Auto falls back to the CPU when the GPU cannot take the model.
+            Err(e) if choice == DeviceChoice::Auto => {
+                ev.notes.push(format!("the GPU cannot take this model ({e}); evaluating on the CPU"));
+                ev.cpu = CpuPlan::new(&plan);
+            }
+            Err(e) => return Err(e),
+        }
+        Ok(ev)
+    }
+
+    /// What the lines without a GPU kernel are, for the note that says so.
+    fn reference_note(&self) -> String {
+        let conditional =
+            |l: &Line| l.elements.iter().any(|e| matches!(e, LineElement::Point(p) if p.condition.is_some()));
+        let mut kinds: Vec<String> = self
+            .on_reference
+            .iter()
+            .map(|&l| match conditional(&self.lines[l]) {
+                true => "conditional via point".into(),
+                false => self.lines[l].obstacle_set(self.model),
+            })
+            .collect();
+        kinds.sort();
+        kinds.dedup();
+        format!(
+            "{} of {} lines have no GPU kernel ({}): they run on the CPU reference",
+            self.on_reference.len(),
+            self.lines.len(),
+            kinds.join(", ")
+        )
+    }
+
+    /// What the caller should know about where the lines run, one sentence each.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// The lines evaluated.
+    pub fn lines(&self) -> &[Line] {
+        &self.lines
+    }
+
+    /// The adapter the GPU lines run on, if any.
+    pub fn adapter(&self) -> Option<&AdapterSummary> {
+        self.gpu.as_ref().map(|g| &g.ctx.adapter)
+    }
+
+    /// For each line, whether it runs on the GPU.
+    pub fn on_gpu(&self) -> Vec<bool> {
+        let mut v = vec![false; self.lines.len()];
+        for &i in &self.on_gpu {
+            v[i] = true;
+        }
+        v
+    }
+
+    /// The most poses a chunk holds: `wanted`, within the GPU's limits (on a software adapter at
+    /// most [`SOFTWARE_CHUNK_EVALUATIONS`] evaluations: [`Evaluator::new`] sizes its runner so).
+    pub fn chunk_poses(&self, wanted: usize) -> usize {
+        self.gpu.as_ref().map_or(wanted, |g| g.runner.max_poses().min(wanted)).max(1)
+    }
+
+    /// How many GPU results so far came back non-finite (a length or a moment arm) and were
+    /// evaluated again on the CPU reference; 0 on the CPU.
+    pub fn gpu_fallbacks(&self) -> usize {
+        self.gpu.as_ref().map_or(0, |g| g.fallbacks)
+    }
+
+    /// The kernel the GPU lines run on: `"lean"` (lengths and status) or `"full"` (with
+    /// moment arms); `None` on the CPU.
+    pub fn gpu_kernel(&self) -> Option<&'static str> {
+        self.gpu.as_ref().map(|g| match g.runner {
+            Runner::Lean(_) => "lean",
+            Runner::Full(_) => "full",
+        })
+    }
+
+    /// Evaluates every pose of `source`, chunk by chunk (at most `chunk_poses` poses each), and
+    /// hands each chunk to `sink` in order. On the GPU two chunks are in flight: one computes
+    /// while the CPU lines of the previous one are evaluated and its results read back.
+    /// Returns the number of poses.
+    pub fn run(
+        &mut self,
+        source: &mut PoseSource,
+        chunk_poses: usize,
+        mut sink: impl FnMut(Chunk<'_>) -> Result<()>,
+    ) -> Result<usize> {
+        let chunk_poses = self.chunk_poses(chunk_poses);
+        let n = self.model.coordinates.len();
+        let mut next_first = 0;
+        let mut in_flight: std::collections::VecDeque<(usize, usize, Vec<f64>)> = Default::default();
+        loop {
+            let mut poses = Vec::with_capacity(chunk_poses * n);
+            let got = source.next_chunk(n, chunk_poses, &mut poses)?;
+            if got > 0 {
+                if self.gpu.is_some() {
+                    self.start_chunk(&poses, got)?;
+                    in_flight.push_back((next_first, got, poses));
+                } else {
+                    let batch = self.evaluate_on_cpu(&poses, got);
+                    sink(Chunk { first_pose: next_first, poses: &poses, batch })?;
+                }
+                next_first += got;
+            }
+            let drain = got == 0 || in_flight.len() == 2;
+            if drain {
+                if let Some((first, count, poses)) = in_flight.pop_front() {
+                    let batch = self.finish_chunk(&poses, count)?;
+                    sink(Chunk { first_pose: first, poses: &poses, batch })?;
+                }
+            }
+            if got == 0 && in_flight.is_empty() {
+                return Ok(next_first);
+            }
+        }
+    }
+
+    /// Every line at the `n_poses` poses of `poses` (row-major, radians), at once.
+    pub fn evaluate(&mut self, poses: &[f64], n_poses: usize) -> Result<Batch> {
+        if self.gpu.is_none() || n_poses == 0 {
+            return Ok(self.evaluate_on_cpu(poses, n_poses));
+        }
+        let (n, step) = (self.model.coordinates.len(), self.chunk_poses(n_poses));
+        let mut batch = Batch::zeros(n_poses, self.lines.len(), self.moments.len());
+        for first in (0..n_poses).step_by(step) {
+            let count = step.min(n_poses - first);
+            let chunk = &poses[first * n..(first + count) * n];
+            self.start_chunk(chunk, count)?;
+            let part = self.finish_chunk(chunk, count)?;
+            let (a, b) = (first * self.lines.len(), (first + count) * self.lines.len());
+            batch.lengths[a..b].copy_from_slice(&part.lengths);
+            batch.status[a..b].copy_from_slice(&part.status);
+            batch.flags[a..b].copy_from_slice(&part.flags);
+            let m = self.moments.len();
+            batch.moment_arms[a * m..b * m].copy_from_slice(&part.moment_arms);
+        }
+        Ok(batch)
+    }
+
+    /// A chunk on the CPU alone.
+    fn evaluate_on_cpu(&self, poses: &[f64], n_poses: usize) -> Batch {
+        let mut batch = Batch::zeros(n_poses, self.lines.len(), self.moments.len());
+        cpu::fill(self.model, &self.lines, &self.cpu, &self.on_reference, poses, &self.moments, &mut batch);
+        batch
+    }
+
+    /// Starts a chunk on the GPU.
+    fn start_chunk(&mut self, poses: &[f64], n_poses: usize) -> Result<()> {
+        let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
+        match &mut g.runner {
+            Runner::Lean(r) => r.start(&g.ctx, self.model, poses, n_poses),
+            Runner::Full(r) => r.start(&g.ctx, self.model, poses, n_poses),
+        }
+    }
+
+    /// The CPU lines of the oldest GPU chunk (while the GPU works), then its GPU results, merged;
+    /// the GPU's answers that are not finite (a length, or with the full kernel a moment arm)
+    /// evaluated again on the reference: no NaN leaves unflagged.
+    fn finish_chunk(&mut self, poses: &[f64], n_poses: usize) -> Result<Batch> {
+        let mut batch = self.evaluate_on_cpu(poses, n_poses);
+        let g = self.gpu.as_mut().expect("GPU chunks exist only with a GPU");
+        let outputs = LineOutputs {
+            n_lines: batch.n_lines,
+            lengths: &mut batch.lengths,
+            status: &mut batch.status,
+            flags: &mut batch.flags,
+            moment_arms: &mut batch.moment_arms,
+        };
+        let finished = match &mut g.runner {
+            Runner::Lean(r) => r.finish_into(&g.ctx, outputs)?,
+            Runner::Full(r) => r.finish_into(&g.ctx, outputs)?,
+        };
+        let Finished { n_poses: n, not_finite } = finished.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        if n != n_poses {
+            return Err(Error::Gpu(format!("chunk of {n} poses came back for {n_poses}")));
+        }
+        let (model, n_lines, m) = (self.model, batch.n_lines, self.moments.len());
+        let n_c = model.coordinates.len();
+        for &(k, l) in &not_finite {
+            let q = &poses[k * n_c..(k + 1) * n_c];
+            let frames = body_frames(model, q);
+            let r = evaluate_line(model, &self.lines[l], q, &frames);
+            let i = k * n_lines + l;
+            (batch.lengths[i], batch.status[i], batch.flags[i]) = (r.length, r.status.code(), r.flags);
+            if m > 0 {
+                let arms = moment_arms(model, &self.lines[l], q, &frames, &self.moments);
+                batch.moment_arms[i * m..(i + 1) * m].copy_from_slice(&arms);
+            }
+        }
+        g.fallbacks += not_finite.len();
+        Ok(batch)
+    }
+}

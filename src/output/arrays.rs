@@ -1,0 +1,66 @@
+//! The sweep's .npy arrays, streamed chunk by chunk: `lengths.npy`, `status.npy`, `flags.npy`,
+//! `moment_arms.npy` and `poses.npy` (README.md, "sweep").
+
+use std::path::{Path, PathBuf};
+
+use super::degrees;
+use super::npy::NpyWriter;
+use crate::error::Result;
+use crate::evaluate::Chunk;
+
+/// The five arrays of a sweep, each written under a temporary name until [`Arrays::finish`].
+pub struct Arrays {
+    /// Lengths and moment arms in float32 (any line ran on the GPU) rather than float64.
+    single: bool,
+    lengths: NpyWriter,
+    moment_arms: NpyWriter,
+    status: NpyWriter,
+    flags: NpyWriter,
+    poses: NpyWriter,
+}
+
+impl Arrays {
+    /// Starts the arrays in `out` for `n_lines` lines, `n_moments` moment coordinates and
+    /// `n_coordinates` coordinates a pose; lengths and moment arms in float32 when `single`.
+    pub fn create(out: &Path, n_lines: usize, n_moments: usize, n_coordinates: usize, single: bool) -> Result<Arrays> {
+        let float = |name: &str, shape: &[usize]| match single {
+            true => NpyWriter::create::<f32>(&out.join(name), shape),
+            false => NpyWriter::create::<f64>(&out.join(name), shape),
+        };
+        Ok(Arrays {
+            single,
+            lengths: float("lengths.npy", &[n_lines])?,
+            moment_arms: float("moment_arms.npy", &[n_lines, n_moments])?,
+            status: NpyWriter::create::<u8>(&out.join("status.npy"), &[n_lines])?,
+            flags: NpyWriter::create::<u8>(&out.join("flags.npy"), &[n_lines])?,
+            poses: NpyWriter::create::<f64>(&out.join("poses.npy"), &[n_coordinates])?,
+        })
+    }
+
+    /// Appends a chunk's results and its poses (degrees).
+    pub fn write(&mut self, chunk: &Chunk<'_>) -> Result<()> {
+        let b = &chunk.batch;
+        if self.single {
+            let single = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+            self.lengths.write(&single(&b.lengths), b.n_poses)?;
+            self.moment_arms.write(&single(&b.moment_arms), b.n_poses)?;
+        } else {
+            self.lengths.write(&b.lengths, b.n_poses)?;
+            self.moment_arms.write(&b.moment_arms, b.n_poses)?;
+        }
+        self.status.write(&b.status, b.n_poses)?;
+        self.flags.write(&b.flags, b.n_poses)?;
+        self.poses.write(&chunk.poses.iter().map(|&v| degrees(v)).collect::<Vec<f64>>(), b.n_poses)
+    }
+
+    /// Moves every array into place; returns the files.
+    pub fn finish(self) -> Result<Vec<PathBuf>> {
+        Ok(vec![
+            self.lengths.finish()?,
+            self.status.finish()?,
+            self.flags.finish()?,
+            self.moment_arms.finish()?,
+            self.poses.finish()?,
+        ])
+    }
+}

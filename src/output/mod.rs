@@ -1,0 +1,19 @@
+//! What comes out: files written whole or not at all ([`files`], [`npy`]), the sweep's arrays
+//! and tables ([`arrays`], [`csv`]), its summary ([`summary`]), the cross-check of sampled
+//! results against the f64 reference ([`check`]), plots ([`plot`]), the JSON Lines of
+//! `musclewrap eval` ([`jsonl`]) and of `musclewrap inspect` ([`inspect`]).
+
+pub mod arrays;
+pub mod check;
+pub mod csv;
+pub mod files;
+pub mod inspect;
+pub mod jsonl;
+pub mod npy;
+pub mod plot;
+pub mod summary;
+
+/// Radians to degrees, rounded to 1e-9 degree so that a grid's 120 comes back as 120.
+pub fn degrees(v: f64) -> f64 {
+    (v.to_degrees() * 1e9).round() / 1e9
+}

@@ -1,0 +1,121 @@
+//! `summary.json` of a sweep: what was run, where each line ran, how long each stage took and
+//! how the check went (README.md, "sweep").
+
+use std::path::PathBuf;
+
+use serde_json::{json, Value};
+
+use super::check::CheckStats;
+use crate::model::{GridAxis, Line, Model};
+
+/// Seconds per stage of a sweep.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Seconds {
+    /// Setting up: the model on the device, the files opened.
+    pub setup: f64,
+    /// Evaluating and writing the chunks.
+    pub evaluate_and_write: f64,
+    /// The check.
+    pub check: f64,
+    /// The plots.
+    pub plots: f64,
+}
+
+/// Everything the summary of a sweep says.
+pub struct SweepSummary<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// Its file, or the embedded name.
+    pub model_source: &'a str,
+    /// Its lines.
+    pub lines: &'a [Line],
+    /// The coordinates moment arms were taken about.
+    pub swept: &'a [usize],
+    /// The grid, when the poses came from one.
+    pub grid: Option<&'a [GridAxis]>,
+    /// Poses evaluated.
+    pub poses: usize,
+    /// The adapter, or "CPU (f64)".
+    pub adapter: &'a str,
+    /// `lean` or `full`, `None` on the CPU.
+    pub gpu_kernel: Option<&'static str>,
+    /// GPU results evaluated again on the CPU.
+    pub gpu_fallbacks: usize,
+    /// For each line, whether it ran on the GPU.
+    pub on_gpu: &'a [bool],
+    /// Seconds per stage.
+    pub seconds: Seconds,
+    /// The check's statistics, and the model scale its tolerance uses.
+    pub check: &'a CheckStats,
+    /// The model's length scale.
+    pub scale: f64,
+    /// What the plots are, or why there are none.
+    pub plots: &'a str,
+    /// The files written.
+    pub files: &'a [PathBuf],
+}
+
+impl SweepSummary<'_> {
+    /// The summary as JSON.
+    pub fn to_json(&self) -> Value {
+        let (model, lines, on_gpu) = (self.model, self.lines, self.on_gpu);
+        let any_gpu = on_gpu.iter().any(|&g| g);
+        let mut device_per_set = serde_json::Map::new();
+        for (l, line) in lines.iter().enumerate() {
+            let set = line.obstacle_set(model);
+            let dev = if on_gpu[l] { "gpu" } else { "cpu" };
+            let entry = device_per_set.entry(set).or_insert(json!(dev));
+            if entry != dev {
+                *entry = json!("mixed");
+            }
+        }
+        let evaluations = self.poses * lines.len();
+        let s = &self.seconds;
+        let check = self.check;
+        let grid = self.grid.map(|axes| {
+            axes.iter()
+                .map(|a| {
+                    json!({
+                        "coordinate": model.coordinates[a.coordinate].name,
+                        "count": a.len(),
+                        "start_deg": a.value(0).to_degrees(),
+                        "stop_deg": a.value(a.len().saturating_sub(1)).to_degrees(),
+                    })
+                })
+                .collect::<Vec<_>>()
+        });
+        json!({
+            "model": model.name,
+            "model_source": self.model_source,
+            "units": model.units.as_str(),
+            "moment_arm_units": format!("{} per radian", model.units.as_str()),
+            "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "default_deg": c.default.to_degrees(), "min_deg": c.min.to_degrees(), "max_deg": c.max.to_degrees()})).collect::<Vec<_>>(),
+            "swept": self.swept.iter().map(|&c| model.coordinates[c].name.clone()).collect::<Vec<_>>(),
+            "grid": grid,
+            "counts": {"poses": self.poses, "lines": lines.len(), "muscles": model.muscles.len(), "evaluations": evaluations},
+            "adapter": self.adapter,
+            "gpu_kernel": self.gpu_kernel,
+            "gpu_fallbacks": self.gpu_fallbacks,
+            "device_per_obstacle_set": device_per_set,
+            "line_devices": on_gpu.iter().map(|&g| if g { "gpu" } else { "cpu" }).collect::<Vec<_>>(),
+            "line_t": lines.iter().map(|l| [l.t_origin, l.t_insertion]).collect::<Vec<_>>(),
+            "muscle_flags": model.muscles.iter().filter_map(|m| m.flag.as_ref().map(|f| json!({"muscle": m.name, "flag": f}))).collect::<Vec<_>>(),
+            "lengths_dtype": if any_gpu { "float32" } else { "float64" },
+            "status_codes": {"0": "straight", "1": "wrapped", "2": "inside"},
+            "flag_bits": {"1": "pierces: a straight piece cuts an obstacle", "4": "an iterative solve did not converge", "8": "capped cylinder fall-back path"},
+            "seconds": {"setup": s.setup, "evaluate_and_write": s.evaluate_and_write, "check": s.check, "plots": s.plots},
+            "evaluations_per_second": evaluations as f64 / s.evaluate_and_write.max(1e-9),
+            "check": {
+                "samples": check.samples,
+                "max_length_error": check.max_error,
+                "median_length_error": check.median_error,
+                "tolerance": format!("max(1e-5 L, 1e-6 x model scale {:.6})", self.scale),
+                "near_threshold_status_flips": check.near_threshold,
+                "failures": check.failures,
+                "examples": check.examples,
+            },
+            "plots": self.plots,
+            "files": self.files.iter().map(|f| f.file_name().map(|n| n.to_string_lossy().to_string())).collect::<Vec<_>>(),
+        })
+    }
+}

@@ -6,9 +6,9 @@
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use musclewrap::bench::synthetic_model;
 use musclewrap::evaluate::gpu::full::FullRunner;
-use musclewrap::evaluate::plan::Plan;
 use musclewrap::evaluate::gpu::lean::LeanRunner;
 use musclewrap::evaluate::gpu::GpuContext;
+use musclewrap::evaluate::plan::Plan;
 use musclewrap::evaluate::{DeviceChoice, Evaluator};
 use musclewrap::model::{file, GridAxis, Model};
 use musclewrap::poses::{Grid, PoseSource};

@@ -7,7 +7,7 @@
 //! The modules are the stops on the data's way, each importing only from those before it
 //! (`docs/architecture.md`): [`codes`] and [`frame`]; [`wrap`], the reference per obstacle set;
 //! [`model`]; [`kinematics`]; [`poses`]; [`evaluate`]; [`output`]; the jobs [`sweep`] and
-//! [`bench`]; and [`commands`], the command line's thin runs over them.
+//! [`mod@bench`]; and [`commands`], the command line's thin runs over them.
 //!
 //! ```
 //! use musclewrap::{Frame, ObstacleSet, Sphere, Status};

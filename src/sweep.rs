@@ -112,6 +112,20 @@ fn open_poses(model: &Model, input: PoseInput) -> Result<(PoseSource, Vec<usize>
     })
 }
 
+/// The plots of `curves` (none without them), and what the summary says of them.
+fn draw_plots(model: &Model, lines: &[Line], curves: Option<&Curves>, opts: &SweepOptions) -> (Vec<PathBuf>, String) {
+    match curves {
+        _ if !opts.plots => (Vec::new(), "skipped (--no-plots)".to_string()),
+        None => {
+            (Vec::new(), format!("no plots: they are drawn for 1-D grid sweeps of at most {MAX_PLOTTED_POSES} poses"))
+        }
+        Some(c) => match muscle_plots(model, lines, c, &opts.out_dir) {
+            Ok(p) => (p, "per muscle: <muscle>.svg and <muscle>.png".to_string()),
+            Err(e) => (Vec::new(), format!("plots failed: {e}")),
+        },
+    }
+}
+
 /// Runs a sweep; `events` hears of notes and of the progress after each chunk.
 pub fn run(
     model: &Model,
@@ -184,18 +198,7 @@ pub fn run(
     let check_seconds = t_check.elapsed().as_secs_f64();
 
     let t_plot = Instant::now();
-    let mut plot_files = Vec::new();
-    let plots = match &curves {
-        _ if !opts.plots => "skipped (--no-plots)".to_string(),
-        None => format!("no plots: they are drawn for 1-D grid sweeps of at most {MAX_PLOTTED_POSES} poses"),
-        Some(c) => match muscle_plots(model, &lines, c, out) {
-            Ok(p) => {
-                plot_files = p;
-                "per muscle: <muscle>.svg and <muscle>.png".to_string()
-            }
-            Err(e) => format!("plots failed: {e}"),
-        },
-    };
+    let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), opts);
     let plot_seconds = t_plot.elapsed().as_secs_f64();
 
     // Everything is complete: move the files into place, the summary last.

@@ -25,7 +25,7 @@ pub enum DeviceChoice {
     Auto,
     /// The GPU, or an error when there is none.
     Gpu,
-    /// The CPU only: the lean path ([`crate::lean`]) for lines over one sphere or cylinder, the
+    /// The CPU only: the CPU batch path ([`super::cpu`]) for lines over one sphere or cylinder, the
     /// f64 reference for the rest.
     Cpu,
 }

@@ -1,7 +1,7 @@
 //! Evaluation of muscle lines at poses: length, status and flags per (pose, line), and moment
 //! arms about chosen coordinates.
 //!
-//! - [`reference`]: the f64 reference for one line at one pose, the oracle of every faster path;
+//! - [`mod@reference`]: the f64 reference for one line at one pose, the oracle of every faster path;
 //!   [`moment_arm`]: its analytic moment arms (and central differences to check them).
 //! - [`plan`]: the closed-form plan, which lines the batch executors take and what they are
 //!   made of, built once and read by each executor: the CPU batch path ([`cpu`]) and the GPU

@@ -172,7 +172,7 @@ pub fn intern<T: PartialEq>(list: &mut Vec<T>, key: T) -> usize {
 pub type Placed = (usize, Frame);
 
 /// The relative frames a batch executor needs at every pose: each entry takes coordinates in
-/// one frame fixed on a body into those of another (entry k is placed[y]⁻¹ ∘ placed[x] for
+/// one frame fixed on a body into those of another (entry k is placed(y)⁻¹ ∘ placed(x) for
 /// (x, y) = its k-th pair), and each frame fixed on a body is placed once a pose.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameTable {

@@ -58,12 +58,56 @@ pub enum Error {
     },
 }
 
+/// The most characters of an offending value an error echoes: enough to recognise it, and no
+/// copy of a huge array in every message.
+pub const ECHOED: usize = 200;
+
 impl Error {
-    /// Shorthand for [`Error::InvalidInput`].
-    pub fn invalid(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
-        Error::InvalidInput { field: field.into(), value: value.to_string(), reason: reason.into() }
+    /// Shorthand for [`Error::InvalidInput`]; the value is echoed as text, at most [`ECHOED`]
+    /// characters of it.
+    pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Error::InvalidInput { field: field.into(), value: capped(&value, ECHOED), reason: reason.into() }
     }
+}
+
+/// `value` as text, cut after `max` characters (marked "…"): the formatting stops there.
+pub fn capped(value: &impl std::fmt::Display, max: usize) -> String {
+    use std::fmt::Write;
+    struct Capped {
+        text: String,
+        left: usize,
+    }
+    impl Write for Capped {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            for c in s.chars() {
+                if self.left == 0 {
+                    return Err(std::fmt::Error);
+                }
+                self.text.push(c);
+                self.left -= 1;
+            }
+            Ok(())
+        }
+    }
+    let mut w = Capped { text: String::new(), left: max };
+    if write!(w, "{value}").is_err() {
+        w.text.push('…');
+    }
+    w.text
 }
 
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn echoed_values_are_capped() {
+        let long = "x".repeat(10_000);
+        let Error::InvalidInput { value, .. } = super::Error::invalid("f", &long, "r") else { unreachable!() };
+        assert_eq!(value.chars().count(), super::ECHOED + 1);
+        assert!(value.ends_with('…'));
+        assert_eq!(super::capped(&12.5, 10), "12.5");
+    }
+    use super::Error;
+}

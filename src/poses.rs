@@ -7,7 +7,7 @@
 use std::io::Read;
 
 use crate::error::{Error, Result};
-use crate::model::{GridAxis, Model};
+use crate::model::{GridAxis, Model, MAX_POSE_DEGREES};
 
 /// Where poses come from.
 pub enum PoseSource {
@@ -85,6 +85,15 @@ impl PoseSource {
     }
 }
 
+/// A pose value (degrees) that cannot be one: not finite, or beyond [`MAX_POSE_DEGREES`].
+fn bad_value(v: f64) -> Option<String> {
+    match v {
+        v if !v.is_finite() => Some(format!("{v} is not finite")),
+        v if v.abs() > MAX_POSE_DEGREES => Some(format!("{v:e} degrees is beyond {MAX_POSE_DEGREES:e}")),
+        _ => None,
+    }
+}
+
 fn poses_err(source: &str, message: impl Into<String>) -> Error {
     Error::Poses { source_name: source.to_string(), message: message.into() }
 }
@@ -134,6 +143,7 @@ pub struct CsvRows {
     name: String,
     reader: csv::Reader<Box<dyn Read>>,
     columns: Vec<usize>,
+    headers: Vec<String>,
     base: Vec<f64>,
     row: usize,
 }
@@ -168,7 +178,8 @@ impl CsvRows {
         if columns.is_empty() {
             return Err(poses_err(name, "no columns: the header names the coordinates"));
         }
-        Ok(CsvRows { name: name.to_string(), reader, columns, base: model.default_pose(), row: 1 })
+        let headers = header.iter().map(String::from).collect();
+        Ok(CsvRows { name: name.to_string(), reader, columns, headers, base: model.default_pose(), row: 1 })
     }
 }
 
@@ -194,12 +205,12 @@ impl RowReader for CsvRows {
             }
             let start = out.len();
             out.extend_from_slice(&self.base);
-            for (value, &c) in record.iter().zip(&self.columns) {
+            for ((value, &c), header) in record.iter().zip(&self.columns).zip(&self.headers) {
                 let v: f64 = value
                     .parse()
                     .map_err(|_| poses_err(&self.name, format!("row {}: \"{value}\" is not a number", self.row)))?;
-                if !v.is_finite() {
-                    return Err(poses_err(&self.name, format!("row {}: {v} is not finite", self.row)));
+                if let Some(why) = bad_value(v) {
+                    return Err(poses_err(&self.name, format!("row {}, column \"{header}\": {why}", self.row)));
                 }
                 out[start + c] = v.to_radians();
             }
@@ -260,8 +271,8 @@ impl RowReader for NpyRows {
                     .next()
                     .ok_or_else(|| poses_err(&self.name, "file ends before its shape says"))?
                     .map_err(|e| poses_err(&self.name, e.to_string()))?;
-                if !v.is_finite() {
-                    return Err(poses_err(&self.name, format!("row {}, column {c}: {v} is not finite", self.row)));
+                if let Some(why) = bad_value(v) {
+                    return Err(poses_err(&self.name, format!("row {}, column {c}: {why}", self.row)));
                 }
                 out.push(v.to_radians());
             }

@@ -119,7 +119,7 @@ fn the_gpu_path_runs_a_model_with_no_gpu_line() {
 /// the lean path answers itself.
 #[test]
 fn lean_lines_that_overflow_take_the_reference_answer() {
-    let m = common::hinge_model(
+    let mut m = common::hinge_model(
         "far",
         90.0,
         r#"
@@ -135,19 +135,19 @@ type = "cylinder"
 radius = 1.0
 [[muscle]]
 name = "far_ball"
-origin = { body = "upper", point = [1e78, 0.0, 0.0] }
-insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
+origin = { body = "upper", point = [1e30, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e30, 3.0] }
 path = [ { obstacle = "ball" } ]
 [[muscle]]
 name = "far_drum"
-origin = { body = "upper", point = [1e78, 0.0, 0.0] }
-insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
+origin = { body = "upper", point = [1e30, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e30, 3.0] }
 path = [ { obstacle = "drum" } ]
 [[muscle]]
 name = "far_via_drum"
-origin = { body = "upper", point = [1e78, 0.0, 0.0] }
-insertion = { body = "lower", point = [0.0, 1e78, 3.0] }
-path = [ { via = [1e78, 1e78, 1.0], body = "lower" }, { obstacle = "drum" } ]
+origin = { body = "upper", point = [1e30, 0.0, 0.0] }
+insertion = { body = "lower", point = [0.0, 1e30, 3.0] }
+path = [ { via = [1e30, 1e30, 1.0], body = "lower" }, { obstacle = "drum" } ]
 [[muscle]]
 name = "near_drum"
 origin = { body = "upper", point = [2.0, 0.0, 0.0] }
@@ -155,6 +155,21 @@ insertion = { body = "lower", point = [0.0, 2.0, 0.5] }
 path = [ { obstacle = "drum" } ]
 "#,
     );
+    // Past what a model file may hold (1e50 of its unit): moved there in memory, as a program
+    // building its own model could.
+    let far = |x: &mut nalgebra::Vector3<f64>| x.iter_mut().filter(|c| c.abs() == 1e30).for_each(|c| *c *= 1e48);
+    for muscle in &mut m.muscles {
+        for a in [&mut muscle.origin, &mut muscle.insertion] {
+            if let musclewrap::model::Attachment::Point { point, .. } = a {
+                far(point);
+            }
+        }
+        for e in &mut muscle.path {
+            if let musclewrap::model::PathElement::Via { point, .. } = e {
+                far(point);
+            }
+        }
+    }
     // Every line takes the lean path: the far ones are one wrap plus fixed pieces, or have a
     // piece between the two bodies before the wrap.
     let all: Vec<usize> = (0..m.lines().len()).collect();

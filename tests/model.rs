@@ -132,6 +132,30 @@ fn model_file_errors_name_the_file_the_table_and_the_field() {
     assert!(e.contains("unknown field `radiuss`"), "{e}");
 }
 
+/// A model whose numbers cannot be evaluated in f64 is refused when it loads, naming the
+/// field: it swept with exit code 0 and NaN lengths (a point at 1e200, a t map coefficient of
+/// 1e300, a centroid of 1e308), or aborted allocating 1e12 lines.
+#[test]
+fn numbers_beyond_f64_evaluation_are_refused_when_the_model_loads() {
+    let e = load_err(&ARM.replace("point = [-0.03, -0.1, 0.0]", "point = [-0.03, 1e200, 0.0]"));
+    assert!(e.contains("muscle \"extensor\": origin.point: 1e200 is beyond 1e50"), "{e}");
+    let e = load_err(&ARM.replace("t_map = [0.1, 0.8]", "t_map = [0.1, 1e300]"));
+    assert!(e.contains("muscle \"flexor\": t_map: 1e300 is beyond 1e50"), "{e}");
+    // Numbers within the bound that a t map takes beyond it, at the insertion's line.
+    let far = ARM.replace("t_map = [0.1, 0.8]", "t_map = [0.1, 1e40]").replace(
+        "insertion = { body = \"forearm\", point = [0.02, -0.4, 0.0] }",
+        "insertion = { body = \"forearm\", line = { x = [0.02, 0.0, 0.01], y = [-0.4], z = [0.0] } }",
+    );
+    let e = load_err(&far);
+    assert!(e.contains("muscle \"flexor\": line 0 point 3") && e.contains("is beyond 1e50"), "{e}");
+    let e = load_err(&ARM.replace("radius = -0.02", "radius = -1e60"));
+    assert!(e.contains("obstacle \"elbow\": radius: -1e60 is beyond 1e50"), "{e}");
+    let e = load_err(&ARM.replace("origin = [0.0, -0.3, 0.0], x =", "origin = [0.0, -3e300, 0.0], x ="));
+    assert!(e.contains("obstacle \"elbow\": frame.origin: -3e300 is beyond 1e50"), "{e}");
+    let e = load_err(&ARM.replace("lines = 4", "lines = 1000000000000"));
+    assert!(e.contains("muscle \"flexor\": lines: 1000000000000: a muscle takes at most 100000"), "{e}");
+}
+
 #[test]
 fn a_chunked_grid_equals_the_unchunked_one() {
     let m = arm();
@@ -179,6 +203,12 @@ fn csv_and_npy_pose_files_read_in_chunks() {
     assert!((out[n] - 50f64.to_radians()).abs() < 1e-15 && (out[n + 2] - 40f64.to_radians()).abs() < 1e-15);
     let bad = CsvRows::from_reader(&m, "poses.csv", Box::new("elbow\n1\n".as_bytes())).err().unwrap().to_string();
     assert!(bad.contains("poses.csv: column \"elbow\" is not a coordinate"), "{bad}");
+    // A value no angle can be (it was recorded as inf in poses.npy) is refused, by row and
+    // column.
+    let csv = "elevation,elbow_flexion\n20,30\n1e300,50\n";
+    let mut rows = CsvRows::from_reader(&m, "poses.csv", Box::new(csv.as_bytes())).unwrap();
+    let bad = musclewrap::poses::RowReader::read(&mut rows, 10, &mut Vec::new()).unwrap_err().to_string();
+    assert_eq!(bad, "poses.csv: row 3, column \"elevation\": 1e300 degrees is beyond 1e6");
 
     // An .npy file written by hand: float64, shape (2, 4), C order.
     let dir = std::env::temp_dir().join(format!("musclewrap-test-{}", std::process::id()));

@@ -56,20 +56,32 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     };
     let mut out = BufWriter::new(std::io::stdout().lock());
     let mut failed = 0usize;
-    // Lines are read and answered in blocks, so that GPU cases go to the device together.
+    // Lines are read and answered in blocks, so that GPU cases go to the device together. A
+    // line ends at LF, CR LF or a lone CR.
     let mut block: Vec<(usize, std::result::Result<EvalCase, serde_json::Value>)> = Vec::new();
-    let mut lines = input.split(b'\n').enumerate();
+    let mut chunks = input.split(b'\n');
+    let mut pending: std::collections::VecDeque<Vec<u8>> = Default::default();
+    let mut n = 0usize;
     loop {
-        let next = lines.next();
+        if pending.is_empty() {
+            if let Some(bytes) = chunks.next() {
+                let mut bytes = bytes.map_err(io_err(file))?;
+                if bytes.last() == Some(&b'\r') {
+                    bytes.pop(); // CR LF: one line end
+                }
+                pending.extend(bytes.split(|&b| b == b'\r').map(<[u8]>::to_vec));
+            }
+        }
+        let next = pending.pop_front();
         let done = next.is_none();
-        if let Some((n, bytes)) = next {
-            let bytes = bytes.map_err(io_err(file))?;
+        if let Some(bytes) = next {
+            n += 1;
             let parsed = match String::from_utf8(bytes) {
                 Ok(line) if line.trim().is_empty() => continue,
                 Ok(line) => parse_case(&line).map_err(|(id, e)| error_json(&id, &e)),
                 Err(_) => Err(serde_json::json!({ "id": null, "error": "line is not valid UTF-8 text" })),
             };
-            block.push((n, parsed));
+            block.push((n - 1, parsed));
         }
         if block.len() >= BLOCK || (done && !block.is_empty()) {
             let answers = eval_cases(&block, gpu.as_ref().map(|(c, p)| (c, p)))?;

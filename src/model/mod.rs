@@ -14,6 +14,10 @@ use crate::frame::Frame;
 pub use crate::numeric::polynomial;
 pub use line::{Line, LineElement, LinePoint};
 
+/// The largest coordinate value a pose may give, in degrees: beyond it no angle means anything,
+/// and its value in the outputs would not survive the conversions.
+pub const MAX_POSE_DEGREES: f64 = 1e6;
+
 /// The length unit of a model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Units {

@@ -99,6 +99,13 @@ impl Check {
         let mut stats = CheckStats { samples: self.samples.len(), ..CheckStats::default() };
         for s in &self.samples {
             let line = &lines[s.line];
+            // No NaN passes: a length that is not a number is a failure, whatever the reference
+            // says.
+            if !s.length.is_finite() {
+                stats.failures += 1;
+                example(&mut stats, s, format!("length {}", s.length));
+                continue;
+            }
             let r = evaluate_line(model, line, &s.pose, &body_frames(model, &s.pose));
             let code = r.status.code();
             if code != s.status {
@@ -137,5 +144,27 @@ fn example(stats: &mut CheckStats, s: &Sample, what: String) {
     if stats.examples.len() < 5 {
         let pose: Vec<f64> = s.pose.iter().map(|&v| degrees(v)).collect();
         stats.examples.push(format!("line {} at pose {pose:?} deg: {what}", s.line));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::{Batch, Chunk};
+
+    /// A length that is not a number fails the check: the sweep's own check printed
+    /// `max |dL| NaN ... 0 failures`.
+    #[test]
+    fn a_nan_length_fails_the_check() {
+        let model = crate::model::file::garner_elbow().unwrap();
+        let lines = model.lines();
+        let pose = model.default_pose();
+        let mut batch = Batch::zeros(1, lines.len(), 0);
+        batch.lengths.fill(f64::NAN);
+        let mut check = Check::new(10);
+        check.offer(&Chunk { first_pose: 0, poses: &pose, batch });
+        let stats = check.finish(&model, &lines, &[0], model_scale(&model));
+        assert_eq!(stats.failures, lines.len().min(10));
+        assert!(stats.examples[0].contains("length NaN"), "{:?}", stats.examples);
     }
 }

@@ -23,12 +23,74 @@ pub struct EvalCase {
     pub s: Vector3<f64>,
 }
 
-/// Reads one case from a JSON text. On failure returns the id (when it could be read) with
-/// the error, whose message names the field.
+/// What stands in for a number that JSON's grammar or f64 cannot hold (`NaN`, `Infinity`,
+/// `1e400`) while a case is parsed, so that the rest of the case still reads and the error
+/// names the field that held it.
+const NON_FINITE: &str = "\u{1}non-finite:";
+
+/// `line` with every `NaN`, `Infinity` (signed or not) and every number too large for f64,
+/// outside strings, replaced by a string [`NON_FINITE`] + the token.
+fn mark_non_finite(line: &str) -> std::borrow::Cow<'_, str> {
+    let bytes = line.as_bytes();
+    let (mut out, mut copied, mut i, mut in_string) = (String::new(), 0, 0, false);
+    while i < bytes.len() {
+        let c = bytes[i];
+        if in_string {
+            match c {
+                b'\\' => i += 2,
+                b'"' => {
+                    in_string = false;
+                    i += 1
+                }
+                _ => i += 1,
+            }
+            continue;
+        }
+        if c == b'"' {
+            in_string = true;
+            i += 1;
+            continue;
+        }
+        if !(c == b'-' || c == b'+' || c.is_ascii_digit() || c == b'N' || c == b'I') {
+            i += 1;
+            continue;
+        }
+        let end =
+            i + bytes[i..].iter().take_while(|b| b.is_ascii_alphanumeric() || matches!(b, b'-' | b'+' | b'.')).count();
+        let token = &line[i..end];
+        let bare = token.trim_start_matches(['-', '+']);
+        let bad = matches!(bare, "NaN" | "Infinity") || token.parse::<f64>().is_ok_and(|v| v.is_infinite());
+        if bad {
+            out.push_str(&line[copied..i]);
+            out.push_str(&format!("\"\\u0001non-finite:{token}\""));
+            copied = end;
+        }
+        i = end;
+    }
+    match copied {
+        0 => std::borrow::Cow::Borrowed(line),
+        _ => {
+            out.push_str(&line[copied..]);
+            std::borrow::Cow::Owned(out)
+        }
+    }
+}
+
+/// The token a [`NON_FINITE`] marker stands for, if `v` is one.
+fn non_finite(v: &Value) -> Option<&str> {
+    v.as_str().and_then(|s| s.strip_prefix(NON_FINITE))
+}
+
+/// Reads one case from a JSON text (a byte-order mark before it is skipped). On failure
+/// returns the id (when it could be read) with the error, whose message names the field.
 pub fn parse_case(line: &str) -> std::result::Result<EvalCase, (Value, Box<Error>)> {
-    let v: Value = serde_json::from_str(line)
+    let line = line.strip_prefix('\u{feff}').unwrap_or(line);
+    let v: Value = serde_json::from_str(&mark_non_finite(line))
         .map_err(|e| (Value::Null, Box::new(Error::invalid("case", short(line), e.to_string()))))?;
-    let id = v.get("id").cloned().unwrap_or(Value::Null);
+    let id = match v.get("id") {
+        Some(id) => non_finite(id).map_or_else(|| id.clone(), |t| Value::String(t.to_string())),
+        None => Value::Null,
+    };
     let parse = || -> Result<EvalCase> {
         let obj = v.as_object().ok_or_else(|| Error::invalid("case", short(line), "must be a JSON object"))?;
         let obstacle = parse_obstacle(field(obj, "obstacle", "obstacle")?)?;
@@ -52,6 +114,9 @@ fn field<'a>(obj: &'a Map<String, Value>, key: &str, path: &str) -> Result<&'a V
 }
 
 fn number(v: &Value, path: &str) -> Result<f64> {
+    if let Some(token) = non_finite(v) {
+        return Err(Error::invalid(path, token, "must be a finite number"));
+    }
     v.as_f64().ok_or_else(|| Error::invalid(path, v, "must be a number"))
 }
 
@@ -115,6 +180,13 @@ fn parse_obstacle(v: &Value) -> Result<ObstacleSet> {
                 Cylinder::new(&path, radius(c, &path)?, parse_frame(c.get("frame"), &format!("{path}.frame"))?)
             };
             ObstacleSet::DoubleCylinder(DoubleCylinder { u: cyl("u")?, v: cyl("v")? })
+        }
+        "ellipsoid" if obj.get("frame").is_some_and(|f| f.get("z").is_some() && f.get("x").is_none()) => {
+            return Err(Error::invalid(
+                "obstacle.frame.x",
+                "missing",
+                "an ellipsoid's semi-axes lie along its frame's x, y and z: give x with z",
+            ))
         }
         "ellipsoid" => ObstacleSet::Ellipsoid(Ellipsoid::new(
             "obstacle",

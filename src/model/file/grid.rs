@@ -4,7 +4,7 @@
 use super::raw::RawGridAxis;
 use super::Builder;
 use crate::error::Result;
-use crate::model::{GridAxis, Model};
+use crate::model::{GridAxis, Model, MAX_POSE_DEGREES};
 
 impl Builder<'_> {
     /// The axes of the model's `[sweep]`.
@@ -43,8 +43,11 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
             model.coordinates.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
         )
     })?;
-    if !g.start.is_finite() || !g.stop.is_finite() {
-        return Err(format!("{}: start {} and stop {} must be finite", g.coordinate, g.start, g.stop));
+    if !g.start.is_finite() || !g.stop.is_finite() || g.start.abs().max(g.stop.abs()) > MAX_POSE_DEGREES {
+        return Err(format!(
+            "{}: start {} and stop {} must be finite and within ±{MAX_POSE_DEGREES:e} degrees",
+            g.coordinate, g.start, g.stop
+        ));
     }
     match (g.step, g.count) {
         (Some(step), None) => {

@@ -51,6 +51,18 @@ pub fn from_str(text: &str, file: &str) -> Result<Model> {
     Builder { file }.build(raw)
 }
 
+/// The largest magnitude a number of a model may have, in its unit (or degrees): the
+/// evaluation squares lengths and takes products of four of them, and a model whose numbers
+/// cannot be evaluated in f64 is refused when it loads rather than answered with NaN.
+pub const MAX_MAGNITUDE: f64 = 1e50;
+
+/// The most lines one muscle takes.
+pub const MAX_LINES: usize = 100_000;
+
+fn too_large(v: f64) -> String {
+    format!("{v:e} is beyond {MAX_MAGNITUDE:e}: a model's numbers must be below that in its unit")
+}
+
 struct Builder<'a> {
     file: &'a str,
 }
@@ -77,15 +89,22 @@ impl Builder<'_> {
         }
     }
 
+    /// Every value finite and within [`MAX_MAGNITUDE`].
     fn finite(&self, table: &str, field: &str, values: &[f64]) -> Result<()> {
         match values.iter().find(|v| !v.is_finite()) {
             Some(v) => Err(self.err(table, field, format!("{v} is not a finite number"))),
-            None => Ok(()),
+            None => match values.iter().find(|v| v.abs() > MAX_MAGNITUDE) {
+                Some(v) => Err(self.err(table, field, too_large(*v))),
+                None => Ok(()),
+            },
         }
     }
 
     fn frame(&self, table: &str, field: &str, raw: Option<&RawFrame>) -> Result<Frame> {
         let Some(raw) = raw else { return Ok(Frame::IDENTITY) };
+        if let Some(o) = raw.origin.filter(|o| o.iter().all(|v| v.is_finite())) {
+            self.finite(table, &format!("{field}.origin"), &o)?;
+        }
         let origin = v3(raw.origin.unwrap_or([0.0; 3]));
         let z = v3(raw.z.unwrap_or([0.0, 0.0, 1.0]));
         let frame = match raw.x {
@@ -113,7 +132,24 @@ impl Builder<'_> {
         if let Some(sweep) = raw.sweep {
             model.sweep = self.sweep(&model, &sweep.grid)?;
         }
+        self.line_points(&model)?;
         Ok(model)
+    }
+
+    /// Every point of every line within [`MAX_MAGNITUDE`]: attachment polynomials, their t
+    /// maps and lift-offs can take a line's points far from the numbers that gave them.
+    fn line_points(&self, model: &Model) -> Result<()> {
+        for line in model.lines() {
+            for (k, e) in line.elements.iter().enumerate() {
+                let super::LineElement::Point(p) = e else { continue };
+                if let Some(v) = p.point.iter().find(|v| !v.is_finite() || v.abs() > MAX_MAGNITUDE) {
+                    let table = format!("muscle \"{}\"", model.muscles[line.muscle].name);
+                    let field = format!("line {} point {k} ({:?})", line.index_in_muscle, p.point.as_slice());
+                    return Err(self.err(&table, &field, too_large(*v)));
+                }
+            }
+        }
+        Ok(())
     }
 
     fn units(&self, header: &RawHeader) -> Result<Units> {

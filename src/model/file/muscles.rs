@@ -27,6 +27,9 @@ impl Builder<'_> {
             if lines == 0 {
                 return Err(self.err(&table, "lines", "0: a muscle needs at least one line"));
             }
+            if lines > super::MAX_LINES {
+                return Err(self.err(&table, "lines", format!("{lines}: a muscle takes at most {}", super::MAX_LINES)));
+            }
             let t_map = m.t_map.clone().unwrap_or_else(|| vec![0.0, 1.0]);
             if t_map.is_empty() {
                 return Err(self.err(&table, "t_map", "an empty polynomial: give at least one coefficient"));

@@ -22,6 +22,7 @@ impl Builder<'_> {
                     let need = if signed { "a finite, non-zero signed radius" } else { "a finite radius > 0" };
                     return Err(self.err(&table, "radius", format!("{r}: needs {need}")));
                 }
+                self.finite(&table, "radius", &[r])?;
                 Ok(r)
             };
             let frame = || self.frame(&table, "frame", o.frame.as_ref());
@@ -39,6 +40,7 @@ impl Builder<'_> {
                     if radii.iter().any(|r| !r.is_finite() || *r <= 0.0) {
                         return Err(self.err(&table, "radii", format!("{radii:?}: semi-axes must be finite and > 0")));
                     }
+                    self.finite(&table, "radii", &radii)?;
                     (own_body()?, ObstacleShape::Ellipsoid { radii: v3(radii), frame: frame()? })
                 }
                 "double_cylinder" => {
@@ -51,6 +53,7 @@ impl Builder<'_> {
                                 format!("{}: needs a finite, non-zero signed radius", c.radius),
                             ));
                         }
+                        self.finite(&table, &format!("{key}.radius"), &[c.radius])?;
                         Ok((
                             self.body(bodies, &table, &format!("{key}.body"), &c.body)?,
                             c.radius,

@@ -105,8 +105,11 @@ fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
     let rho2_p = dot(p * plane, p);
     let rho2_s = dot(s * plane, s);
     let d = dot(p * plane, s);
-    let c = select((p.x * s.y - p.y * s.x) * sign(r), length(cross(p, s)), sphere);
     let e = s - p;
+    // The turn, as P × (S − P) where S and P lie close: exact there (its CPU twin and the
+    // reference's cross_near do the same).
+    let b = select(s, e, 4.0 * dot(e * plane, e) < min(rho2_p, rho2_s));
+    let c = select((p.x * b.y - p.y * b.x) * sign(r), length(cross(p, b)), sphere);
     let ra = abs(r);
     let ap = sqrt(max(rho2_p - ra * ra, 0.0));
     let as_ = sqrt(max(rho2_s - ra * ra, 0.0));

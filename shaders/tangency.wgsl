@@ -47,7 +47,10 @@ fn tangent_to_end(s: vec2<f32>, r: f32) -> Tangent {
 // The angle swept from q to t in the direction sgn(r) prescribes, in [0, 2π), from
 // atan2(cross, dot) (stable where the law of cosines of (B.8) is not).
 fn swept_angle(q: vec2<f32>, t: vec2<f32>, r: f32) -> f32 {
-    let cross = sign(r) * (q.x * t.y - q.y * t.x);
+    // q × (t − q) where t and q lie close: exact there (the Rust twin's cross_near).
+    let e = t - q;
+    let b = select(t, e, 4.0 * dot(e, e) < min(dot(q, q), dot(t, t)));
+    let cross = sign(r) * (q.x * b.y - q.y * b.x);
     let d = dot(q, t);
     if (cross == 0.0) {
         return select(PI, 0.0, d >= 0.0);

@@ -95,3 +95,57 @@ fn eval_on_the_gpu_gives_the_same_format_and_lengths_within_f32() {
         assert!((lg - lc).abs() <= 1e-5 * lc, "{}: {lg} vs {lc}", g["id"]);
     }
 }
+
+/// What the fuzzer's malformed lines got: NaN, Infinity and 1e400 literals gave `id: null` and
+/// no field; a byte-order mark failed the first case; CR-only line ends merged cases; an error
+/// echoed a huge value whole. Each now gets its own line, naming the field, with the id.
+#[test]
+fn malformed_numbers_and_line_ends_get_a_line_each_that_names_the_field() {
+    let sphere = r#""obstacle": {"type": "sphere", "radius": 1}"#;
+    let input = format!(
+        "\u{feff}{{\"id\": \"bom\", {sphere}, \"p\": [-2, 0.1, 0], \"s\": [2, 0.1, 0]}}\r\
+         {{\"id\": 1e400, {sphere}, \"p\": [1, Infinity, 0], \"s\": [2, 0, 0]}}\r\
+         {{\"id\": \"big\", {sphere}, \"p\": [1e400, 0, 0], \"s\": [2, 0, 0]}}\r\n\
+         {{\"id\": \"neg\", {sphere}, \"p\": [0, 0, 0], \"s\": [2, -Infinity, 0]}}\n\
+         {{\"id\": \"ok\", {sphere}, \"p\": [-2, 0.1, 0], \"s\": [2, 0.1, 0]}}\n"
+    );
+    let (ok, lines) = eval(&input);
+    assert!(!ok);
+    let ids: Vec<String> = lines.iter().map(|l| l["id"].as_str().unwrap().to_string()).collect();
+    assert_eq!(ids, ["bom", "1e400", "big", "neg", "ok"]);
+    assert_eq!(lines[0]["status"], "wrapped", "the byte-order mark is skipped");
+    assert_eq!(lines[1]["error"], "p[1] = Infinity: must be a finite number");
+    assert_eq!(lines[2]["error"], "p[0] = 1e400: must be a finite number");
+    assert_eq!(lines[3]["error"], "s[1] = -Infinity: must be a finite number");
+    assert_eq!(lines[4]["status"], "wrapped");
+    // An offending value is echoed in a few hundred characters, not whole.
+    let huge = format!("[{}]", vec!["1"; 200_000].join(","));
+    let (_, lines) = eval(&format!("{{\"id\": 1, {sphere}, \"p\": {huge}, \"s\": [2, 0, 0]}}\n"));
+    let error = lines[0]["error"].as_str().unwrap();
+    assert!(error.starts_with("p = [1,1,") && error.len() < 400, "{error}");
+    // An ellipsoid's frame needs its x with its z: the semi-axes lie along both.
+    let (_, lines) = eval(
+        "{\"id\": 2, \"obstacle\": {\"type\": \"ellipsoid\", \"radii\": [1, 2, 3], \"frame\": {\"z\": [0, 1, 0]}}, \"p\": [3, 0, 0], \"s\": [-3, 0, 0]}\n",
+    );
+    assert_eq!(
+        lines[0]["error"],
+        "obstacle.frame.x = missing: an ellipsoid's semi-axes lie along its frame's x, y and z: give x with z"
+    );
+}
+
+/// The fuzzer's ellipsoid case that panicked and lost the whole run: P, the centre and S on
+/// its long axis. It wraps, and the lines after it are answered.
+#[test]
+fn a_collinear_ellipsoid_case_wraps_and_the_run_goes_on() {
+    let input = concat!(
+        r#"{"id":"p","obstacle":{"type":"ellipsoid","radii":[1,1,9.38]},"p":[0,0,469],"s":[0,0,-469]}"#,
+        "\n",
+        r#"{"id":"next","obstacle":{"type":"sphere","radius":1},"p":[-2,0.1,0],"s":[2,0.1,0]}"#,
+        "\n"
+    );
+    let (ok, lines) = eval(input);
+    assert!(ok, "{lines:?}");
+    assert_eq!(lines[0]["status"], "wrapped");
+    assert_eq!(lines[0]["converged"], true);
+    assert_eq!(lines[1]["id"], "next");
+}

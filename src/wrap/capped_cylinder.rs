@@ -26,7 +26,9 @@
 //!    solid, the cylinder arc stays at z ≤ 0 and the sphere arc at z ≥ 0. Where it is not, or
 //!    where (F.9) has no root in its bracket, the result is the shortest valid path among
 //!    straight, pure cylinder, pure sphere and cylinder-then-sphere, with `fallback: true`;
-//!    if none is valid the tree's answer is kept, still flagged. A straight answer of the tree
+//!    if none is valid the tree's answer is kept, still flagged. Every root search proves its
+//!    answer (a bracket without a sign change has no root): `converged` is false only where
+//!    the safeguarded Newton iteration stopped at its cap. A straight answer of the tree
 //!    (F.4, F.6, or an inactive (F.1)/(F.2)) stands as (A.2) makes it, with `pierces` when it
 //!    cuts the solid, except when P and S lie on either side of the seam and the line cuts the
 //!    solid: then the fall-back looks for a valid wrapping path.
@@ -41,7 +43,7 @@ use nalgebra::{Vector2, Vector3};
 use super::cylinder::wrap_cylinder;
 use super::sphere::wrap_sphere;
 use super::tangency::{is_inside, norm2, segment_distance_to_origin, tangent_from_start, tangent_length};
-use super::{Solve, Status, WrapResult};
+use super::{in_own_scale, Solve, Status, WrapResult};
 
 /// Relative depth (in units of |R|) by which a straight piece must enter the solid to count as
 /// cutting it, and by which an arc may leave its section; absorbs rounding at tangent points.
@@ -51,6 +53,11 @@ pub const MAX_ITERATIONS: u32 = 100;
 
 /// The shortest path from `p` to `s` over a sphere-capped cylinder of signed radius `r`.
 pub fn wrap_capped_cylinder(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
+    in_own_scale(r.abs(), &p, &s, |k, p, s| capped_path(r / k, p, s))
+}
+
+/// [`wrap_capped_cylinder`] in whatever scale `r` gives.
+fn capped_path(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     let ra = r.abs();
     if inside_solid(&p, ra) || inside_solid(&s, ra) {
         return WrapResult::straight(p, s, Status::Inside, true);
@@ -88,9 +95,11 @@ enum Answer {
 
 /// Appendix F for R > 0 and P_z ≤ S_z.
 fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
-    let mut iterations = 0;
-    let answer = tree(r, &p, &s, &mut iterations);
-    let solve = Some(Solve { iterations, converged: true });
+    // A root search that proves (F.9) has no root is a determinate answer: `converged` turns
+    // false only where an iteration stopped short of its tolerance.
+    let mut count = Solve { iterations: 0, converged: true };
+    let answer = tree(r, &p, &s, &mut count);
+    let solve = Some(count);
     let mixed = p.z < 0.0 && s.z > 0.0;
     let tree_result = match &answer {
         // A straight answer stands as (A.2) makes it, except where P and S lie on either side of
@@ -112,7 +121,7 @@ fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
         Answer::SphereOnly | Answer::Undefined => None,
     };
     // Fall-back: the shortest valid path among the candidates.
-    let both = if mixed { both_sections(r, &p, &s, &mut iterations) } else { Answer::Undefined };
+    let both = if mixed { both_sections(r, &p, &s, &mut count) } else { Answer::Undefined };
     let candidates = [
         Answer::Straight(WrapResult::straight(p, s, Status::Straight, false)),
         Answer::Cylinder(wrap_cylinder(r, p, s)),
@@ -136,13 +145,12 @@ fn canonical(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
         w.pierces = segment_cuts_solid(&p, &s, r);
     }
     w.fallback = true;
-    // (F.9) without a root in its bracket is a solve that did not converge.
-    w.solve = Some(Solve { iterations, converged: !matches!(answer, Answer::Undefined) });
+    w.solve = Some(count);
     w
 }
 
 /// The decision tree (F.1)-(F.7), (F.12).
-fn tree(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u32) -> Answer {
+fn tree(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, solve: &mut Solve) -> Answer {
     let sphere = |w: WrapResult| if w.status == Status::Wrapped { Answer::Sphere(w) } else { Answer::Straight(w) };
     let cylinder = |w: WrapResult| if w.status == Status::Wrapped { Answer::Cylinder(w) } else { Answer::Straight(w) };
     if p.z >= 0.0 && s.z >= 0.0 {
@@ -171,14 +179,14 @@ fn tree(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u32) -> Ans
     if pts[1].z >= 0.0 && pts[2].z >= 0.0 {
         return Answer::Sphere(sp); // (F.7), read ≥
     }
-    match both_sections(r, p, s, iterations) {
+    match both_sections(r, p, s, solve) {
         Answer::SphereOnly => Answer::Sphere(sp), // (F.12)
         other => other,
     }
 }
 
 /// (F.8)-(F.15): the path over the cylinder, then the seam point W, then the sphere.
-fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u32) -> Answer {
+fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, solve: &mut Solve) -> Answer {
     let Some(q2) = tangent_from_start(p.xy(), r) else {
         return Answer::Undefined;
     };
@@ -195,7 +203,7 @@ fn both_sections(r: f64, p: &Vector3<f64>, s: &Vector3<f64>, iterations: &mut u3
     let guess = theta_p - (theta_s - theta_p) * p.z / (s.z - p.z);
     // The length's derivative in θ_W has the sign of (F.9), so its minima are the roots where
     // (F.9) rises; a falling root is a longest path and is never taken.
-    let minima: Vec<f64> = roots_in_bracket(&f, &df, theta_p, theta_s, theta_s, p.z, rho_s, s.z * r, iterations)
+    let minima: Vec<f64> = roots_in_bracket(&f, &df, theta_p, theta_s, theta_s, p.z, rho_s, s.z * r, solve)
         .into_iter()
         .flatten()
         .filter(|&w| df(w) >= 0.0)
@@ -272,7 +280,7 @@ fn roots_in_bracket(
     pz: f64,
     rho_s: f64,
     c: f64,
-    iterations: &mut u32,
+    solve: &mut Solve,
 ) -> [Option<f64>; 3] {
     let mut cuts = [lo, hi, hi, hi];
     let mut n = 1;
@@ -291,20 +299,14 @@ fn roots_in_bracket(
     cuts[1..=n].sort_by(f64::total_cmp);
     let mut roots = [None; 3];
     for k in 0..n {
-        roots[k] = monotone_root(f, df, cuts[k], cuts[k + 1], iterations);
+        roots[k] = monotone_root(f, df, cuts[k], cuts[k + 1], solve);
     }
     roots
 }
 
 /// The root of a monotone `f` on [a, b], if `f` changes sign there: Newton steps, replaced by
 /// bisection whenever they leave the shrinking bracket.
-fn monotone_root(
-    f: &impl Fn(f64) -> f64,
-    df: &impl Fn(f64) -> f64,
-    a: f64,
-    b: f64,
-    iterations: &mut u32,
-) -> Option<f64> {
+fn monotone_root(f: &impl Fn(f64) -> f64, df: &impl Fn(f64) -> f64, a: f64, b: f64, solve: &mut Solve) -> Option<f64> {
     let (mut a, mut b) = (a, b);
     let (fa, fb) = (f(a), f(b));
     if fa == 0.0 {
@@ -319,7 +321,7 @@ fn monotone_root(
     let rising = fb > 0.0;
     let mut x = 0.5 * (a + b);
     for _ in 0..MAX_ITERATIONS {
-        *iterations += 1;
+        solve.iterations += 1;
         let fx = f(x);
         if fx == 0.0 {
             return Some(x);
@@ -337,6 +339,7 @@ fn monotone_root(
         }
         x = next;
     }
+    solve.converged = false; // the iteration cap, short of the tolerance
     Some(x)
 }
 

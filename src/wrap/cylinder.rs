@@ -13,7 +13,7 @@ use nalgebra::{Vector2, Vector3};
 use super::tangency::{
     arc_length, norm2, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_length, tangent_to_end,
 };
-use super::{Status, WrapResult};
+use super::{in_own_scale, Status, WrapResult};
 
 /// The contacts of a path over a cylinder computed as if Q and T were active (Appendix D,
 /// step 2), before the wrapping condition is applied.
@@ -89,6 +89,11 @@ impl CylinderContacts {
 
 /// The shortest path from `p` to `s` over a cylinder of signed radius `r` about the z axis.
 pub fn wrap_cylinder(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
+    in_own_scale(r.abs(), &p, &s, |k, p, s| cylinder_path(r / k, p, s))
+}
+
+/// [`wrap_cylinder`] in whatever scale `r` gives.
+fn cylinder_path(r: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     match cylinder_contacts(r, &p, &s) {
         None => WrapResult::straight(p, s, Status::Inside, true),
         Some(c) if c.active() => c.path(&p, &s),

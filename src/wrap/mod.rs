@@ -58,7 +58,7 @@ pub struct WrapResult {
 impl WrapResult {
     /// The straight line from `p` to `s`.
     pub fn straight(p: Vector3<f64>, s: Vector3<f64>, status: Status, pierces: bool) -> WrapResult {
-        let mut r = WrapResult::from_path(&[p, s], &[(s - p).norm()]);
+        let mut r = WrapResult::from_path(&[p, s], &[distance(&p, &s)]);
         r.status = status;
         r.pierces = pierces;
         r
@@ -114,6 +114,28 @@ impl WrapResult {
         self
     }
 
+    /// The path of a problem solved in a scale 1/`k` of this one ([`in_own_scale`]), brought
+    /// back: every length and point times `k`, with the input `p` and `s` themselves at its ends.
+    fn scaled_back(mut self, k: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> WrapResult {
+        let n = self.n_points as usize;
+        if n == 2 {
+            // A straight path: its length measured in the input's own numbers.
+            self.length = distance(p, s);
+            self.segments[0] = self.length;
+            (self.points[0], self.points[1]) = (*p, *s);
+            return self;
+        }
+        self.length *= k;
+        for x in &mut self.segments[..n - 1] {
+            *x *= k;
+        }
+        for x in &mut self.points[1..n - 1] {
+            *x *= k;
+        }
+        (self.points[0], self.points[n - 1]) = (*p, *s);
+        self
+    }
+
     /// The same path walked from S to P.
     pub fn reversed(mut self) -> WrapResult {
         let n = self.n_points as usize;
@@ -121,6 +143,50 @@ impl WrapResult {
         self.segments[..n - 1].reverse();
         self
     }
+}
+
+/// |b − a| over the whole f64 range: the plain form, whose squares vanish below about 1e-154
+/// and overflow above 1e154, where it is exact, else scaled by the largest component.
+pub fn distance(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let d = b - a;
+    let n = d.norm();
+    if n.is_finite() && n > 1e-150 {
+        return n;
+    }
+    let m = d.amax();
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * (d / m).norm()
+}
+
+/// Obstacle sizes and coordinates within 1e±`SCALE_FREE` need no change of scale: the sets
+/// take products of at most four lengths, which stay in the f64 range there.
+const SCALE_FREE: f64 = 1e70;
+
+/// `solve` on the problem of bounding points `p` and `s` scaled by 1/`k` (the obstacle's size:
+/// its radius, or its largest semi-axis), the answer scaled back by `k`; `solve` is told the
+/// factor its lengths are divided by (1 where the problem is solved as it is): every set computes in
+/// its obstacle's own scale wherever its squares would leave the f64 range (obstacles beyond
+/// 1e±70, or points beyond 1e70), so that a case scaled by any factor in that range gives that
+/// factor times the length (squares of coordinates near 1e±154 would otherwise overflow or
+/// vanish). Within it the problem is solved as it is, to the last bit as before.
+fn in_own_scale(
+    k: f64,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+    solve: impl FnOnce(f64, Vector3<f64>, Vector3<f64>) -> WrapResult,
+) -> WrapResult {
+    match needs_own_scale(k, p, s) {
+        false => solve(1.0, *p, *s),
+        true => solve(k, p / k, s / k).scaled_back(k, p, s),
+    }
+}
+
+/// Whether a problem of size `k` with bounding points `p` and `s` leaves the range where the
+/// sets compute as they are ([`SCALE_FREE`]).
+fn needs_own_scale(k: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> bool {
+    !((1.0 / SCALE_FREE..=SCALE_FREE).contains(&k) && p.amax().max(s.amax()) <= SCALE_FREE)
 }
 
 fn check_radius(field: &str, r: f64, signed: bool) -> Result<()> {

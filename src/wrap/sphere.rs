@@ -15,14 +15,20 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::tangency::{arc_length, is_inside, tangent_from_start, tangent_length, tangent_to_end, wrap_angle};
-use super::{Status, WrapResult};
+use super::{in_own_scale, Status, WrapResult};
 
 /// Below this value of |OP × OS| / (|OP|·|OS|), i.e. about 1e-14 rad from collinear, the plane
 /// of (C.3) is taken as undefined. Far below the 1e-4 rad that DESIGN.md calls ordinary.
 pub const COLLINEAR_SINE: f64 = 1e-14;
 
-/// The shortest path from `p` to `s` over a sphere of radius `radius` centred at the origin.
+/// The shortest path from `p` to `s` over a sphere of radius `radius` centred at the origin,
+/// solved in the sphere's own scale (radius 1) where its numbers would leave the f64 range.
 pub fn wrap_sphere(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
+    in_own_scale(radius, &p, &s, |k, p, s| sphere_path(radius / k, p, s))
+}
+
+/// [`wrap_sphere`] in whatever scale `radius` gives.
+fn sphere_path(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     let (rho_p, rho_s) = (p.norm(), s.norm());
     if is_inside(rho_p, radius) || is_inside(rho_s, radius) {
         return WrapResult::straight(p, s, Status::Inside, true);
@@ -31,9 +37,11 @@ pub fn wrap_sphere(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult 
         // Collinear with O outside the segment (or P = S): PS misses the ball.
         return WrapResult::straight(p, s, Status::Straight, false);
     };
-    // (C.1)-(C.2): plane frame with x along OS, z along the normal.
+    // (C.1)-(C.2): plane frame with x along OS, z along the normal. Where P, O and S are all but
+    // collinear, the normal from OP × OS is a little off perpendicular to OS (by about 1e-16
+    // over the sine of their angle), so y is made unit again: Q and T stay on the sphere.
     let ex = s / rho_s;
-    let ey = normal.cross(&ex);
+    let ey = normal.cross(&ex).normalize();
     // (C.5): p and s in the plane frame (z components are zero).
     let p2 = Vector2::new(p.dot(&ex), p.dot(&ey));
     let s2 = Vector2::new(rho_s, 0.0);

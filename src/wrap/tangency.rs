@@ -19,23 +19,40 @@ pub fn is_inside(rho: f64, r: f64) -> bool {
     rho < r.abs() * (1.0 - ON_SURFACE)
 }
 
+/// True when a point at squared distance `rho2` from the centre lies on the surface of a circle
+/// (or sphere) of radius `|r|`, within the on-surface tolerance: it is its own tangent point.
+#[inline(always)]
+pub fn on_surface(rho2: f64, r: f64) -> bool {
+    let outer = r.abs() * (1.0 + ON_SURFACE);
+    rho2 <= outer * outer
+}
+
 /// The tangent length √(ρ² − R²) from a point at squared distance `rho2` from the centre to its
 /// tangent point on a circle (or sphere) of radius `|r|`: |PQ| of (C.6), (D.1) and their kin;
-/// 0 for a point on or inside the surface. WGSL twin: `tangent_length` in
-/// `shaders/tangency.wgsl`, which takes ρ and factors the difference for f32.
+/// 0 for a point on the surface ([`on_surface`]: its own tangent point, where √(ρ² − R²) would
+/// be all rounding, up to 1.5e-8 |R| for a point on it to the last bit) or inside it. WGSL twin:
+/// `tangent_length` in `shaders/tangency.wgsl`, which takes ρ and factors the difference for
+/// f32.
 #[inline(always)]
 pub fn tangent_length(rho2: f64, r: f64) -> f64 {
-    (rho2 - r * r).max(0.0).sqrt()
+    if on_surface(rho2, r) {
+        0.0
+    } else {
+        (rho2 - r * r).sqrt()
+    }
 }
 
 /// (B.6) The obstacle via point Q where a path that leaves `p` touches the circle of signed
 /// radius `r` centred at the origin. `None` when `p` is inside the circle (no tangent exists).
-/// A point on the circle is its own tangent point.
+/// A point on the circle ([`on_surface`]) is its own tangent point.
 #[inline]
 pub fn tangent_from_start(p: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
     let rho2 = p.norm_squared();
     if is_inside(rho2.sqrt(), r) {
         return None;
+    }
+    if on_surface(rho2, r) {
+        return Some(p);
     }
     let root = tangent_length(rho2, r);
     // (B.6), with the sign of the root term read as DESIGN.md says.
@@ -43,12 +60,15 @@ pub fn tangent_from_start(p: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
 }
 
 /// (B.7) The obstacle via point T where a path that arrives at `s` leaves the circle of signed
-/// radius `r`. `None` when `s` is inside the circle.
+/// radius `r`. `None` when `s` is inside the circle; a point on it is its own tangent point.
 #[inline]
 pub fn tangent_to_end(s: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
     let rho2 = s.norm_squared();
     if is_inside(rho2.sqrt(), r) {
         return None;
+    }
+    if on_surface(rho2, r) {
+        return Some(s);
     }
     let root = tangent_length(rho2, r);
     // (B.7), sign of the root term read as DESIGN.md says.
@@ -57,10 +77,11 @@ pub fn tangent_to_end(s: Vector2<f64>, r: f64) -> Option<Vector2<f64>> {
 
 /// The angle swept from `q` to `t` about the origin in the direction that the sign of `r`
 /// prescribes, in [0, 2π). Computed as atan2(cross, dot), which keeps full precision for
-/// small and near-180° arcs (the law of cosines of (B.8) does not).
+/// small and near-180° arcs (the law of cosines of (B.8) does not), with the cross product
+/// from [`cross_near`].
 #[inline]
 pub fn swept_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> f64 {
-    let cross = r.signum() * (q.x * t.y - q.y * t.x);
+    let cross = r.signum() * cross_near(q, t);
     let dot = q.dot(&t);
     if cross == 0.0 {
         // Collinear with the centre: no turn, or exactly half a turn.
@@ -72,6 +93,22 @@ pub fn swept_angle(q: Vector2<f64>, t: Vector2<f64>, r: f64) -> f64 {
         (a + std::f64::consts::TAU).min(std::f64::consts::TAU.next_down())
     } else {
         a
+    }
+}
+
+/// The cross product q × t, taken as q × (t − q) where t and q lie within half the smaller of
+/// their distances from the origin of each other: the same number, but there the difference is
+/// all but exact (Sterbenz) and the rounding relative to |t − q| rather than to |q||t| (two
+/// points 6e-9 R apart on a cylinder lost 2e-8 of their arc, and the path came out shorter than
+/// its chord); elsewhere as it is, since the difference of points of very different size loses
+/// the smaller one's digits.
+#[inline(always)]
+pub fn cross_near(q: Vector2<f64>, t: Vector2<f64>) -> f64 {
+    let d = t - q;
+    if 4.0 * d.norm_squared() < q.norm_squared().min(t.norm_squared()) {
+        q.x * d.y - q.y * d.x
+    } else {
+        q.x * t.y - q.y * t.x
     }
 }
 

@@ -217,8 +217,11 @@ pub fn lean_piece<const SPHERE: bool>(p: [f64; 3], s: [f64; 3], r: f64) -> Piece
         let rho2_p = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let rho2_s = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
         let dot = p[0] * s[0] + p[1] * s[1] + p[2] * s[2];
-        // (C.3): in the plane of O, P and S the turn from OP to OS is |P × S| ≥ 0.
-        let c = [p[1] * s[2] - p[2] * s[1], p[2] * s[0] - p[0] * s[2], p[0] * s[1] - p[1] * s[0]];
+        // (C.3): in the plane of O, P and S the turn from OP to OS is |P × S| ≥ 0, taken as
+        // |P × (S − P)| where S and P lie close, as the reference's `cross_near` has it.
+        let near = 4.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < rho2_p.min(rho2_s);
+        let b = if near { d } else { s };
+        let c = [p[1] * b[2] - p[2] * b[1], p[2] * b[0] - p[0] * b[2], p[0] * b[1] - p[1] * b[0]];
         let cross = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
         let (inside, active, wrapped) = planar(rho2_p, rho2_s, dot, cross, r);
         let straight = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -241,7 +244,9 @@ pub fn lean_piece<const SPHERE: bool>(p: [f64; 3], s: [f64; 3], r: f64) -> Piece
         let rho2_p = p[0] * p[0] + p[1] * p[1];
         let rho2_s = s[0] * s[0] + s[1] * s[1];
         let dot = p[0] * s[0] + p[1] * s[1];
-        let cross = (p[0] * s[1] - p[1] * s[0]) * r.signum();
+        // P × S as the reference's `cross_near` takes it.
+        let b = if 4.0 * (d[0] * d[0] + d[1] * d[1]) < rho2_p.min(rho2_s) { [d[0], d[1]] } else { [s[0], s[1]] };
+        let cross = (p[0] * b[1] - p[1] * b[0]) * r.signum();
         let (inside, active, planar_length) = planar(rho2_p, rho2_s, dot, cross, r);
         // (D.3)-(D.7): the unrolled straight line.
         let wraps = active && !inside;

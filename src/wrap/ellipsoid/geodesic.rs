@@ -149,6 +149,10 @@ impl Problem {
         let mut best = (hi, end);
         let mut side = 0;
         for _ in 0..60 {
+            // A step whose end is not finite (a degenerate start) ends the search where it is.
+            if !(hi > lo && flo.is_finite() && fhi.is_finite()) {
+                break;
+            }
             let tau = (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo, hi);
             let (xt, vt) = self.shape.step(x, v, tau);
             let ft = f(&xt, &vt);
@@ -199,6 +203,9 @@ impl Problem {
         // than the one already known to exist.
         while s < self.max_length && (x - self.p).norm() + (self.s - x).norm() <= self.bound {
             let h = self.shape.step_length(&x, &v, factor).min(factor * self.cap);
+            if !(h.is_finite() && h > 0.0) {
+                break; // a degenerate direction: no geodesic to follow
+            }
             let (xn, vn) = self.shape.step(&x, &v, h);
             let receding = self.passing(&xn, &vn) >= 0.0;
             let passed = approaching && receding;

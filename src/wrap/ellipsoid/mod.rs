@@ -42,7 +42,7 @@ mod scan;
 use nalgebra::Vector3;
 
 use super::tangency::{is_inside, segment_distance_to_origin, ON_SURFACE};
-use super::{Solve, Status, WrapResult};
+use super::{in_own_scale, Solve, Status, WrapResult};
 use crate::error::{Error, Result};
 use geodesic::{basis, brackets, End, Problem, Shape, Shot, Start};
 use scan::upper_bound;
@@ -102,8 +102,15 @@ pub fn wrap_ellipsoid(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>) -> 
     wrap_ellipsoid_with(radii, p, s, &Settings::default())
 }
 
-/// [`wrap_ellipsoid`] with the given settings.
+/// [`wrap_ellipsoid`] with the given settings, solved in the ellipsoid's own scale (its
+/// largest semi-axis 1) where its numbers would leave the f64 range.
 pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>, settings: &Settings) -> WrapResult {
+    let k = radii.max();
+    in_own_scale(k, &p, &s, |d, p, s| ellipsoid_path(radii / d, p, s, settings))
+}
+
+/// [`wrap_ellipsoid_with`] in whatever scale `radii` give.
+fn ellipsoid_path(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>, settings: &Settings) -> WrapResult {
     let (ps, ss) = (p.component_div(&radii), s.component_div(&radii));
     if is_inside(ps.norm(), 1.0) || is_inside(ss.norm(), 1.0) {
         return WrapResult::straight(p, s, Status::Inside, true);
@@ -116,7 +123,7 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
     let (p_on, s_on) = (on_surface(&ps), on_surface(&ss));
     if s_on && !p_on {
         // Walk it from S: the end condition is simpler from a point off the surface.
-        return wrap_ellipsoid_with(radii, s, p, settings).reversed();
+        return ellipsoid_path(radii, s, p, settings).reversed();
     }
     let mut problem = Problem::new(radii, p, s, p_on, s_on);
     // Steps of `step` (a twentieth by default) of the local radius of curvature, then halved
@@ -125,12 +132,18 @@ pub fn wrap_ellipsoid_with(radii: Vector3<f64>, p: Vector3<f64>, s: Vector3<f64>
     let roots = problem.near_shortest(roots);
     let best = problem.refine(roots, settings);
     let iterations = problem.shots;
-    let Some((shot, converged)) = best else {
+    let Some((shot, mut converged)) = best else {
         let mut r = WrapResult::straight(p, s, Status::Straight, true);
         r.solve = Some(Solve { iterations, converged: false });
         return r;
     };
     let mut r = WrapResult::wrapped(&[p, shot.t1, shot.t2, s], &[(shot.t1 - p).norm(), shot.ell, (s - shot.t2).norm()]);
+    // The path round the circumscribed ball passes the ellipsoid: a path longer than it is not
+    // the shortest, whatever its refinement said (the scan missed a side).
+    let ball = super::sphere::wrap_sphere(radii.max(), p, s);
+    if ball.status != Status::Inside && r.length > ball.length * (1.0 + 1e-9) {
+        converged = false;
+    }
     r.solve = Some(Solve { iterations, converged });
     r
 }
@@ -234,8 +247,19 @@ impl Problem {
         }
         let shortest = distinct.first().map_or(f64::INFINITY, |r| self.length(&r.shot));
         distinct.retain(|r| self.length(&r.shot) <= shortest * (1.0 + 0.03));
+        // Ties with the shortest (to rounding) in the order of the tie-breaking rule, so that
+        // the one it prefers is among those refined.
+        let tied = distinct.iter().take_while(|r| self.length(&r.shot) <= shortest * (1.0 + 1e-9)).count();
+        distinct[..tied].sort_by(|a, b| self.off_rule_plane(&a.shot).total_cmp(&self.off_rule_plane(&b.shot)));
         distinct.truncate(MAX_REFINED);
         distinct
+    }
+
+    /// How far a shot's contact points lie off the plane through P, S and the frame's z axis
+    /// (its x axis where z lies along PS), over the largest radius.
+    fn off_rule_plane(&self, shot: &Shot) -> f64 {
+        let n = self.rule_normal();
+        ((shot.t1 - self.p).dot(&n).abs() + (shot.t2 - self.p).dot(&n).abs()) / self.shape.r.max()
     }
 
     /// Each root refined, the step halved until its length settles, with at least
@@ -271,8 +295,20 @@ impl Problem {
                 continue; // passed S on a far side: not a path through it
             }
             let length = self.length(&root.shot);
-            // The shortest wins, with its own flag.
-            if best.as_ref().is_none_or(|(b, _)| length < self.length(b)) {
+            // The shortest wins, with its own flag. Where two tie (P, the centre and S
+            // collinear put a candidate in every plane through them, alike by symmetry), the
+            // one nearer the plane through PS and the frame's z axis (its x axis when z lies
+            // along PS), as the sphere's collinear rule has it: the same answer whatever the
+            // order the roots came in.
+            let better = match &best {
+                None => true,
+                Some((b, _)) => {
+                    let (lb, tie) = (self.length(b), 1e-9 * self.length(b));
+                    length < lb - tie
+                        || (length <= lb + tie && self.off_rule_plane(&root.shot) < self.off_rule_plane(b))
+                }
+            };
+            if better {
                 best = Some((root.shot, converged));
             }
         }

@@ -21,10 +21,12 @@ impl Problem {
         let (e1, e2) = basis(&axis);
         let ps = self.p.component_div(&self.shape.r);
         let mut out = Vec::new();
-        for k in 0..planes {
-            let theta = std::f64::consts::PI * k as f64 / planes as f64;
-            // The plane's normal, and in scaled coordinates (m·x = (m∘r)·x').
-            let m = (e1 * theta.cos() + e2 * theta.sin()).component_mul(&self.shape.r);
+        // The plane of the tie-breaking rule first (where P, the centre and S are collinear it
+        // holds a candidate), then the even ones.
+        let even = (0..planes).map(|k| std::f64::consts::PI * k as f64 / planes as f64);
+        for normal in std::iter::once(self.rule_normal()).chain(even.map(|t| e1 * t.cos() + e2 * t.sin())) {
+            // The plane's normal in scaled coordinates (m·x = (m∘r)·x').
+            let m = normal.component_mul(&self.shape.r);
             // A cos φ + B sin φ = C on the horizon circle.
             let (a, b, c) = (radius * m.dot(u), radius * m.dot(w), m.dot(&(ps - centre)));
             let amp = a.hypot(b);
@@ -34,6 +36,15 @@ impl Problem {
             }
         }
         out
+    }
+
+    /// The unit normal of the plane through P, S and the frame's z axis (its x axis where z lies
+    /// along PS): where two paths tie, the one nearer it is taken.
+    pub(super) fn rule_normal(&self) -> Vector3<f64> {
+        let d = self.s - self.p;
+        let n = d.cross(&Vector3::z());
+        let n = if n.norm() > 1e-9 * d.norm() { n } else { d.cross(&Vector3::x()) };
+        n.normalize()
     }
 
     /// Angles to scan densely about: where T₁ comes nearest the segment PS (each local minimum

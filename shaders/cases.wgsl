@@ -31,7 +31,8 @@ fn wrap_cases(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     }
     let c = cases[i];
     let w = wrap_kind(c.kind, c.radius, c.p.xyz, c.s.xyz);
-    let flags = select(0u, FLAG_PIERCES, w.pierces);
+    let recheck = select(0u, FLAG_RECHECK, recheck_kind(c.kind, c.radius, c.p.xyz, c.s.xyz));
+    let flags = select(0u, FLAG_PIERCES, w.pierces) | recheck;
     results[i] = CaseOut(w.length, w.status | (flags << 8u), 0u, 0u, vec4<f32>(w.q, 0.0), vec4<f32>(w.t, 0.0));
 }
 

@@ -8,6 +8,28 @@ const STATUS_INSIDE: u32 = 2u;
 
 // Flag bits (src/codes.rs), stored in bits 8..15 of a status word (src/codes.rs, word).
 const FLAG_PIERCES: u32 = 1u;
+// Not a flag of the files: the answer is outside what f32 holds to the stated bound, and the
+// host evaluates it again on the f64 reference (src/codes.rs, GPU_RECHECK).
+const FLAG_RECHECK: u32 = 128u;
+
+// Where f32 cannot hold a sphere or cylinder answer to max(1e-5 L, 1e-6 scale), measured on
+// lavapipe (tests/gpu.rs): a bounding point more than GPU_FAR radii from the centre (from about
+// 1e9 radii the products of the closed forms overflow and the answer turns), or within GPU_NEAR
+// of the radius of the surface (the tangent lengths lose their digits there, and the inside test
+// its meaning). Rust twins: src/evaluate/gpu/mod.rs, GPU_FAR and GPU_NEAR.
+const GPU_FAR: f32 = 1e8;
+const GPU_NEAR: f32 = 2e-4;
+
+// Whether a wrap with bounding points at squared distances rho2_p and rho2_s from the centre
+// (the axis, for a cylinder) of radius |r| is outside that domain.
+fn f32_cannot_hold(rho2_p: f32, rho2_s: f32, r: f32) -> bool {
+    let r2 = r * r;
+    let far = max(rho2_p, rho2_s) > GPU_FAR * GPU_FAR * r2;
+    let lo = (1.0 - GPU_NEAR) * (1.0 - GPU_NEAR) * r2;
+    let hi = (1.0 + GPU_NEAR) * (1.0 + GPU_NEAR) * r2;
+    let near = (rho2_p > lo && rho2_p < hi) || (rho2_s > lo && rho2_s < hi);
+    return far || near;
+}
 
 // Obstacle kinds a kernel wraps (src/evaluate/gpu/layout.rs, KIND_*).
 const KIND_NONE: u32 = 0u;

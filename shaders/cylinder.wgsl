@@ -32,6 +32,17 @@ fn wrap_cylinder(r: f32, p: vec3<f32>, s: vec3<f32>) -> Wrap {
     return Wrap(length, STATUS_WRAPPED, false, vec3<f32>(q2.point, qz), vec3<f32>(t2.point, tz));
 }
 
+// Whether f32 cannot hold this kind's answer (common.wgsl, f32_cannot_hold).
+fn recheck_kind(kind: u32, radius: f32, p: vec3<f32>, s: vec3<f32>) -> bool {
+    if (kind == KIND_SPHERE) {
+        return f32_cannot_hold(dot(p, p), dot(s, s), radius);
+    }
+    if (kind == KIND_CYLINDER) {
+        return f32_cannot_hold(dot(p.xy, p.xy), dot(s.xy, s.xy), radius);
+    }
+    return false;
+}
+
 // One obstacle set by kind, for the kernels that take several.
 fn wrap_kind(kind: u32, radius: f32, p: vec3<f32>, s: vec3<f32>) -> Wrap {
     if (kind == KIND_SPHERE) {

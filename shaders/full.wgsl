@@ -104,6 +104,7 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
             length = length + w.length;
             status = max(status, w.status);
             flags = flags | select(0u, FLAG_PIERCES, w.pierces);
+            flags = flags | select(0u, FLAG_RECHECK, recheck_kind(line.kind, line.radius, p_local, s_local));
             if (params.n_moments > 0u) {
                 let q = frame_to_parent(b, frame_to_parent(line.frame, w.q));
                 let t = frame_to_parent(b, frame_to_parent(line.frame, w.t));

@@ -132,7 +132,9 @@ fn lean_piece(kind: u32, r: f32, p: vec3<f32>, s: vec3<f32>) -> PieceOut {
     let cuts = kind == KIND_CYLINDER && pd <= 0.0 && -pd <= dd && rho2_p * dd - pd * pd < ra * ra * dd;
     let straight_word = select(STATUS_STRAIGHT, STATUS_STRAIGHT | (FLAG_PIERCES << 8u), cuts);
     let word = select(select(straight_word, STATUS_WRAPPED, wraps), STATUS_INSIDE | (FLAG_PIERCES << 8u), inside);
-    return PieceOut(sqrt(l2), word);
+    // Outside what f32 holds: the host evaluates it again (common.wgsl, f32_cannot_hold).
+    let recheck = kind != KIND_NONE && f32_cannot_hold(rho2_p, rho2_s, r);
+    return PieceOut(sqrt(l2), word | select(0u, FLAG_RECHECK << 8u, recheck));
 }
 
 @compute @workgroup_size(64)

@@ -56,6 +56,11 @@ pub const NOT_CONVERGED: u8 = 4;
 /// The capped cylinder's decision tree had no valid answer; the fall-back path was used.
 pub const FALLBACK: u8 = 8;
 
+/// Bit 7 of a GPU status word's flags, never in `flags.npy`: the kernel's answer is outside what
+/// f32 holds to the stated bound (`f32_cannot_hold` in `shaders/common.wgsl`), and the host
+/// evaluates it again on the f64 reference.
+pub const GPU_RECHECK: u8 = 0x80;
+
 /// The GPU kernels' status word of a status code and flag bits: the code in bits 0-7, the flags
 /// in bits 8-15.
 pub fn word(status: u8, flags: u8) -> u32 {

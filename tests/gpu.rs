@@ -387,14 +387,17 @@ fn the_lean_kernel_reads_its_answers_through_a_copy_where_storage_does_not_map()
         moment_arms: &mut [],
     };
     let finished = runner.finish_into(&ctx, out).unwrap().expect("a chunk was in flight");
-    assert_eq!((finished.n_poses, finished.not_finite.len()), (n_poses, 0));
+    // Answers a hair off a surface are the reference's to give (GPU_NEAR): none is written.
+    assert_eq!(finished.n_poses, n_poses);
+    let redo: std::collections::HashSet<usize> = finished.redo.iter().map(|&(k, l)| k * lines.len() + l).collect();
+    assert!(redo.len() * 5 <= n, "{} of {n} redone", redo.len());
     let reference = evaluate_reference(&m, &lines, &poses, n_poses, &[]);
-    for (i, (&l, &r)) in lengths.iter().zip(&reference.lengths).enumerate() {
+    for (i, (&l, &r)) in lengths.iter().zip(&reference.lengths).enumerate().filter(|(i, _)| !redo.contains(i)) {
         assert!((l - r).abs() <= length_tol(r, 4.0), "eval {i}: {l} vs {r}");
     }
     // The status words came through the copy too: wrapped paths are reported, and the f32
     // decision differs from the reference's only at a threshold, rarely.
-    let differ = status.iter().zip(&reference.status).filter(|(a, b)| a != b).count();
+    let differ = (0..n).filter(|i| !redo.contains(i) && status[*i] != reference.status[*i]).count();
     assert!(status.contains(&1) && differ * 100 <= n, "{differ} of {n} statuses differ");
 }
 
@@ -597,8 +600,9 @@ fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usiz
         })
         .unwrap();
     assert_eq!(chunks[0], chunk.min(n_poses), "chunks of {chunks:?} poses");
-    // Every answer is the kernel's own: none came back non-finite and was redone on the CPU.
-    assert_eq!(ev.gpu_fallbacks(), 0);
+    // The kernel's own answers, but for the few a hair off a surface (GPU_NEAR), which the
+    // reference gives: none came back non-finite.
+    assert!(ev.gpu_fallbacks() * 100 <= lines.len() * n_poses, "{} redone on the CPU", ev.gpu_fallbacks());
     let reference = evaluate_reference(&m, &lines, &poses, n_poses, &[]);
     let (mut flips, mut wrapped, mut worst) = (0, 0, 0.0f64);
     for i in 0..lengths.len() {
@@ -648,4 +652,132 @@ fn lean_kernel_matches_the_cpu(ctx: &GpuContext, n: usize, qb: &str, chunk: usiz
     assert!(inside > 0 && cutting > 0, "every status and the flag occur");
     assert!(flips * 500 < lengths.len(), "{flips} flips");
     pieces
+}
+
+/// Bounding points from on the surface to 1e12 radii away, sphere and cylinder (the fuzzer's
+/// far case among them: 46 % long on the GPU at 1e10 radii, and errors to 8.4e-3 within 1e-6 of
+/// the surface). Every `eval --device gpu` answer is within max(1e-5 L, 1e-6 scale) of the
+/// reference on the same f32 inputs, with its status, or is the reference's own: the kernels
+/// mark what f32 cannot hold (beyond GPU_FAR radii, within GPU_NEAR of the surface) and those
+/// go to the CPU.
+#[test]
+fn every_gpu_answer_is_within_the_bound_or_routed_to_the_reference() {
+    use musclewrap::output::jsonl::{eval_cases, parse_case};
+    let Some(ctx) = gpu_or_skip("every_gpu_answer_is_within_the_bound_or_routed_to_the_reference") else { return };
+    let pipes = CasePipelines::new(&ctx).unwrap();
+    let mut rng = rng(1818);
+    let mut lines = Vec::new();
+    let fuzzed = r#"{"id":"far","obstacle":{"type":"sphere","radius":1.0},"p":[1e10,3e9,1e9],"s":[-2e9,1.1e10,-4e9]}"#;
+    lines.push(fuzzed.to_string());
+    for k in 0..20_000 {
+        let sphere = k % 2 == 0;
+        let r: f64 = rng.random_range(0.2..2.0) * if !sphere && rng.random_bool(0.5) { -1.0 } else { 1.0 };
+        let u = common::unit(&mut rng);
+        let p = if k % 4 < 2 {
+            u * r.abs() * 10f64.powf(rng.random_range(0.0..12.0))
+        } else {
+            let off = 1.0 + 10f64.powf(rng.random_range(-9.0..-1.0));
+            if sphere {
+                u * r.abs() * off
+            } else {
+                Vector3::new(u.x, u.y, 0.0).normalize() * r.abs() * off + Vector3::z() * u.z
+            }
+        };
+        let s = common::unit(&mut rng) * r.abs() * rng.random_range(1.5..4.0) * if k % 8 == 0 { p.norm() } else { 1.0 };
+        let (p, s) = (q32(p), q32(s));
+        let kind = if sphere { "sphere" } else { "cylinder" };
+        lines.push(format!(
+            r#"{{"id":{k},"obstacle":{{"type":"{kind}","radius":{r}}},"p":[{},{},{}],"s":[{},{},{}]}}"#,
+            p.x, p.y, p.z, s.x, s.y, s.z
+        ));
+    }
+    let block: Vec<_> = lines.iter().map(|l| ((), parse_case(l).map_err(|_| serde_json::Value::Null))).collect();
+    let gpu = eval_cases(&block, Some((&ctx, &pipes))).unwrap();
+    let cpu = eval_cases(&block, None).unwrap();
+    let (mut exact, mut worst) = (0, 0.0f64);
+    for ((line, g), c) in lines.iter().zip(&gpu).zip(&cpu) {
+        let (g, c) = (g.as_ref().unwrap(), c.as_ref().unwrap());
+        let case = parse_case(line).unwrap();
+        let scale = case.p.norm().max(case.s.norm());
+        let (lg, lc) = (g["length"].as_f64().unwrap(), c["length"].as_f64().unwrap());
+        let tol = length_tol(lc, scale);
+        assert!((lg - lc).abs() <= tol, "{line}: GPU {lg} vs the reference {lc}");
+        assert_eq!(g["status"], c["status"], "{line}");
+        exact += (g == c) as usize;
+        worst = worst.max((lg - lc).abs() / tol);
+    }
+    // The far case and a share of the others were the reference's own answers.
+    assert_eq!(gpu[0], cpu[0], "the fuzzed far case is routed to the reference");
+    assert!(exact > lines.len() / 4, "{exact} of {} routed", lines.len());
+    eprintln!("{exact} of {} answers routed to the reference; worst GPU error {worst:.2} of the bound", lines.len());
+}
+
+/// The same through the lean batch kernel: a model whose lines' bounding points lie from a hair
+/// off a sphere or cylinder to 1e10 radii away. Every answer within the bound or redone on the
+/// CPU (`gpu_fallbacks` counts them).
+#[test]
+fn every_lean_kernel_answer_is_within_the_bound_or_routed_to_the_reference() {
+    use musclewrap::evaluate::cpu::evaluate_reference;
+    use musclewrap::evaluate::{DeviceChoice, Evaluator};
+    if gpu_or_skip("every_lean_kernel_answer_is_within_the_bound_or_routed_to_the_reference").is_none() {
+        return;
+    }
+    let mut text = String::new();
+    text.push_str("[[obstacle]]\nname = \"ball\"\nbody = \"upper\"\ntype = \"sphere\"\nradius = 0.01\n");
+    text.push_str("[[obstacle]]\nname = \"drum\"\nbody = \"upper\"\ntype = \"cylinder\"\nradius = 0.01\n");
+    let mut rng = rng(1819);
+    for k in 0..120 {
+        let u = common::unit(&mut rng);
+        let d = if k % 2 == 0 {
+            0.01 * 10f64.powf(rng.random_range(0.0..10.0))
+        } else {
+            0.01 * (1.0 + 10f64.powf(rng.random_range(-7.0..-2.0)))
+        };
+        let sphere = k % 4 < 2;
+        let o = if sphere { u * d } else { Vector3::new(u.x, u.y, 0.0).normalize() * d + Vector3::z() * 0.01 * u.z };
+        let obstacle = if sphere { "ball" } else { "drum" };
+        text.push_str(&format!(
+            "[[muscle]]\nname = \"m{k}\"\norigin = {{ body = \"upper\", point = [{}, {}, {}] }}\ninsertion = {{ body = \"lower\", point = [0.0, -0.05, 0.01] }}\npath = [ {{ obstacle = \"{obstacle}\" }} ]\n",
+            o.x, o.y, o.z
+        ));
+    }
+    let m = common::hinge_model("routing", 90.0, &text);
+    let lines = m.lines();
+    let poses: Vec<f64> = (0..60).map(|k| (k as f64 * 3.0 - 90.0).to_radians()).collect();
+    let mut ev = Evaluator::new(&m, lines.clone(), DeviceChoice::Gpu, 64, &[]).unwrap();
+    assert_eq!(ev.gpu_kernel(), Some("lean"));
+    let gpu = ev.evaluate(&poses, poses.len()).unwrap();
+    let reference = evaluate_reference(&m, &lines, &poses, poses.len(), &[]);
+    let mut flips = 0;
+    for i in 0..gpu.lengths.len() {
+        let (g, r) = (gpu.lengths[i], reference.lengths[i]);
+        let line = &lines[i % lines.len()];
+        let scale = line.elements.iter().fold(0.0f64, |a, e| match e {
+            musclewrap::model::LineElement::Point(p) => a.max(p.point.norm()),
+            _ => a,
+        });
+        let pose = poses[i / lines.len()];
+        if gpu.status[i] != reference.status[i] {
+            // The sweep check's rule: a flip where the reference's own status changes within
+            // ±1e-4 rad of the pose (the onset, or the 180° flip of (A.2)) is a threshold's.
+            let status = |q: f64| {
+                musclewrap::evaluate::cpu::evaluate_reference(&m, std::slice::from_ref(line), &[q], 1, &[]).status[0]
+            };
+            let near = [-1e-4, 1e-4].iter().any(|d| status(pose + d) != reference.status[i]);
+            assert!(
+                near,
+                "line {} pose {}: status {} vs {} away from a threshold",
+                i % lines.len(),
+                i / lines.len(),
+                gpu.status[i],
+                reference.status[i]
+            );
+            flips += 1;
+            continue;
+        }
+        assert!((g - r).abs() <= length_tol(r, scale), "line {} pose {}: {g} vs {r}", i % lines.len(), i / lines.len());
+    }
+    assert!(flips * 100 <= gpu.lengths.len(), "{flips} status flips at thresholds");
+    assert!(ev.gpu_fallbacks() > 0, "the far and near lines were redone on the CPU");
+    eprintln!("{} of {} answers redone on the CPU", ev.gpu_fallbacks(), gpu.lengths.len());
 }

@@ -56,7 +56,8 @@ impl Runner {
 struct GpuPart {
     ctx: GpuContext,
     runner: Runner,
-    /// GPU results that came back non-finite and were evaluated again on the CPU.
+    /// GPU results that came back non-finite or outside what f32 holds, evaluated again on the
+    /// CPU.
     fallbacks: usize,
 }
 
@@ -207,8 +208,9 @@ impl<'m> Evaluator<'m> {
         self.gpu.as_ref().map_or(wanted, |g| g.runner.max_poses().min(wanted)).max(1)
     }
 
-    /// How many GPU results so far came back non-finite (a length or a moment arm) and were
-    /// evaluated again on the CPU reference; 0 on the CPU.
+    /// How many GPU results so far came back non-finite (a length or a moment arm) or outside
+    /// what f32 holds ([`super::gpu::GPU_FAR`], [`super::gpu::GPU_NEAR`]) and were evaluated
+    /// again on the CPU reference; 0 on the CPU.
     pub fn gpu_fallbacks(&self) -> usize {
         self.gpu.as_ref().map_or(0, |g| g.fallbacks)
     }
@@ -317,13 +319,13 @@ impl<'m> Evaluator<'m> {
             Runner::Lean(r) => r.finish_into(&g.ctx, outputs)?,
             Runner::Full(r) => r.finish_into(&g.ctx, outputs)?,
         };
-        let Finished { n_poses: n, not_finite } = finished.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
+        let Finished { n_poses: n, redo } = finished.ok_or_else(|| Error::Gpu("a chunk went missing".into()))?;
         if n != n_poses {
             return Err(Error::Gpu(format!("chunk of {n} poses came back for {n_poses}")));
         }
         let (model, n_lines, m) = (self.model, batch.n_lines, self.moments.len());
         let n_c = model.coordinates.len();
-        for &(k, l) in &not_finite {
+        for &(k, l) in &redo {
             let q = &poses[k * n_c..(k + 1) * n_c];
             let frames = body_frames(model, q);
             let r = evaluate_line(model, &self.lines[l], q, &frames);
@@ -334,7 +336,7 @@ impl<'m> Evaluator<'m> {
                 batch.moment_arms[i * m..(i + 1) * m].copy_from_slice(&arms);
             }
         }
-        g.fallbacks += not_finite.len();
+        g.fallbacks += redo.len();
         Ok(batch)
     }
 }

@@ -4,6 +4,7 @@
 use nalgebra::Vector3;
 use serde_json::{json, Map, Value};
 
+use crate::codes::{split_word, GPU_RECHECK};
 use crate::error::{Error, Result};
 use crate::evaluate::gpu::cases::{gpu_case, to_wrap_result, CasePipelines, Entry};
 use crate::evaluate::gpu::GpuContext;
@@ -264,17 +265,32 @@ pub fn eval_cases<T>(
         let out = pipes.run(ctx, Entry::Wrap, &gpu_cases)?;
         for (&i, o) in on_gpu.iter().zip(&out) {
             let Ok(case) = &block[i].1 else { unreachable!("only parsed cases go to the GPU") };
-            let w = to_wrap_result(&case.obstacle, &case.p, &case.s, o);
-            answers[i] = Some(finite_result(case, &w));
+            // An answer outside what f32 holds is the reference's instead.
+            answers[i] = Some(match split_word(o.status).1 & GPU_RECHECK {
+                0 => finite_result(case, &to_wrap_result(&case.obstacle, &case.p, &case.s, o)),
+                _ => eval_case(case),
+            });
         }
     }
     Ok(answers.into_iter().map(|a| a.expect("every case answered")).collect())
 }
 
+/// One case on the f64 reference. No panic crosses a case: one inside the solver becomes the
+/// case's error line, and the run goes on.
 fn eval_case(case: &EvalCase) -> std::result::Result<Value, Value> {
-    match case.obstacle.wrap(&case.p, &case.s) {
-        Ok(w) => finite_result(case, &w),
-        Err(e) => Err(error_json(&case.id, &e)),
+    let wrapped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| case.obstacle.wrap(&case.p, &case.s)));
+    match wrapped {
+        Ok(Ok(w)) => finite_result(case, &w),
+        Ok(Err(e)) => Err(error_json(&case.id, &e)),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            let reason = format!("the solver failed ({what}): a bug, please report it with this case");
+            Err(error_json(&case.id, &Error::invalid("case", &case.id, reason)))
+        }
     }
 }
 

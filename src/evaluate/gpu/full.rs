@@ -10,7 +10,7 @@ use wgpu::util::DeviceExt;
 
 use super::layout::{kind_code, vec4, GpuFrame, GpuLine, GpuMotion, GpuParams, GpuPoint, MAX_MOMENTS, NO_OBSTACLE};
 use super::{shaders, Finished, GpuContext, InFlight, LineOutputs};
-use crate::codes::split_word;
+use crate::codes::{split_word, GPU_RECHECK};
 use crate::error::{Error, Result};
 use crate::evaluate::batch::Batch;
 use crate::evaluate::plan::{Plan, PlannedLine};
@@ -321,7 +321,7 @@ impl FullRunner {
             Some(index),
         )?;
         if m == 0 {
-            return Ok(Some(Finished { n_poses, not_finite: Vec::new() }));
+            return Ok(Some(Finished { n_poses, redo: Vec::new() }));
         }
         let lengths = bytemuck::pod_collect_to_vec::<u8, f32>(&data[0]);
         let words = bytemuck::pod_collect_to_vec::<u8, u32>(&data[1]);
@@ -329,7 +329,7 @@ impl FullRunner {
         let LineOutputs { n_lines, lengths: out_lengths, status, flags, moment_arms } = out;
         let mut none = vec![0.0; n_poses];
         let arms: &mut [f64] = if n_m > 0 { moment_arms } else { &mut none };
-        let not_finite = out_lengths
+        let redo = out_lengths
             .par_chunks_mut(n_lines)
             .zip(status.par_chunks_mut(n_lines))
             .zip(flags.par_chunks_mut(n_lines))
@@ -340,7 +340,9 @@ impl FullRunner {
                 for (j, &l) in columns.iter().enumerate() {
                     let (length, word) = (lengths[k * m + j], words[k * m + j]);
                     let arms = &moments[(k * m + j) * n_m..(k * m + j + 1) * n_m];
-                    if !(length.is_finite() && arms.iter().all(|a| a.is_finite())) {
+                    if !(length.is_finite() && arms.iter().all(|a| a.is_finite()))
+                        || split_word(word).1 & GPU_RECHECK != 0
+                    {
                         bad.push((k, l));
                         continue;
                     }
@@ -356,6 +358,6 @@ impl FullRunner {
                 a.extend(b);
                 a
             });
-        Ok(Some(Finished { n_poses, not_finite }))
+        Ok(Some(Finished { n_poses, redo }))
     }
 }

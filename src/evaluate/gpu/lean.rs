@@ -15,7 +15,7 @@ use wgpu::util::DeviceExt;
 use super::layout::{kind_code, vec4, GpuGroup, GpuLeanParams, GpuPiece, GpuRigid};
 use super::shaders::{self, LeanPieces};
 use super::{Finished, GpuContext, InFlight, LineOutputs};
-use crate::codes::{combine_words, split_word};
+use crate::codes::{combine_words, split_word, GPU_RECHECK};
 use crate::error::{Error, Result};
 use crate::evaluate::plan::{FrameTable, Plan};
 use crate::frame::Frame;
@@ -125,7 +125,7 @@ impl LeanLines {
             .map(|(b, ((length, status), flags))| {
                 let (first, n) = (b * BLOCK, length.len() / n_lines);
                 let (mut sum, mut word) = ([0.0f64; BLOCK], [0u32; BLOCK]);
-                let mut not_finite = Vec::new();
+                let mut redo = Vec::new();
                 for ((range, &fixed), &c) in self.lines.iter().zip(&self.fixed).zip(&self.columns) {
                     sum[..n].fill(fixed);
                     word[..n].fill(0);
@@ -141,14 +141,15 @@ impl LeanLines {
                     for (k, (&s, &w)) in sum[..n].iter().zip(&word[..n]).enumerate() {
                         let i = k * n_lines + c;
                         length[i] = s;
-                        if s.is_finite() {
-                            (status[i], flags[i]) = split_word(w);
+                        let (code, bits) = split_word(w);
+                        if s.is_finite() && bits & GPU_RECHECK == 0 {
+                            (status[i], flags[i]) = (code, bits);
                         } else {
-                            not_finite.push((first + k, c));
+                            redo.push((first + k, c));
                         }
                     }
                 }
-                not_finite
+                redo
             })
             .reduce(Vec::new, |mut a, b| {
                 a.extend(b);
@@ -372,7 +373,7 @@ impl LeanRunner {
         };
         let bytes = (n_poses * self.plan.pieces.len() * 4) as u64;
         let (plan, [length, status]) = (&self.plan, slot.readable());
-        let not_finite = ctx.with_mapped(&[(length, bytes), (status, bytes)], Some(index), |data| {
+        let redo = ctx.with_mapped(&[(length, bytes), (status, bytes)], Some(index), |data| {
             // Mapped ranges are 8-byte aligned; with no piece there is nothing to cast.
             match (bytemuck::try_cast_slice(data[0]), bytemuck::try_cast_slice(data[1])) {
                 // No piece for the kernel: every line is fixed on one body.
@@ -381,6 +382,6 @@ impl LeanRunner {
                 _ => Err(Error::Gpu("a mapped result buffer is not 4-byte aligned".into())),
             }
         })??;
-        Ok(Some(Finished { n_poses, not_finite }))
+        Ok(Some(Finished { n_poses, redo }))
     }
 }

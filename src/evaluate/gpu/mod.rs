@@ -15,6 +15,15 @@ pub mod shaders;
 use super::batch::Batch;
 use crate::error::{Error, Result};
 
+/// A kernel's sphere or cylinder answer is evaluated again on the f64 reference where a bounding
+/// point lies more than this many radii from the centre (the axis): from about 1e9 radii the
+/// f32 products of the closed forms overflow. WGSL twin: `GPU_FAR` in `shaders/common.wgsl`.
+pub const GPU_FAR: f64 = 1e8;
+/// ... and where a bounding point lies within this fraction of the radius of the surface, where
+/// f32 tangent lengths lose their digits (measured: beyond max(1e-5 L, 1e-6 scale) from about
+/// 6e-5 of the radius). WGSL twin: `GPU_NEAR`.
+pub const GPU_NEAR: f64 = 2e-4;
+
 /// What `MUSCLEWRAP_BACKEND` asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
@@ -401,9 +410,10 @@ impl<S> InFlight<S> {
 pub struct Finished {
     /// Its number of poses.
     pub n_poses: usize,
-    /// The (pose, line) of every answer that is not finite (a length, or a moment arm), for
-    /// the caller to evaluate again: what is left there is not to be read.
-    pub not_finite: Vec<(usize, usize)>,
+    /// The (pose, line) of every answer the kernel cannot vouch for, for the caller to evaluate
+    /// again on the reference: not finite (a length, or a moment arm), or outside what f32
+    /// holds ([`GPU_FAR`], [`GPU_NEAR`]). What is left there is not to be read.
+    pub redo: Vec<(usize, usize)>,
 }
 
 /// Where a batch runner writes a chunk's answers: the whole batch's row-major (pose, line)

@@ -231,6 +231,8 @@ fn collinear_ellipsoid_cases_wrap_round_the_narrowest_side() {
         (Vector3::new(3.0, 1.0, 2.0), Vector3::new(0.0, 0.0, 5.0), Vector3::new(0.0, 0.0, -5.0), (0, 1e-6)),
         (Vector3::new(2.0, 3.0, 1.0), Vector3::new(6.0, 0.0, 0.0), Vector3::new(-6.0, 0.0, 0.0), (1, 1e-6)),
         (Vector3::new(1.5, 1.5, 1.5), Vector3::new(0.0, 4.0, 0.0), Vector3::new(0.0, -4.0, 0.0), (0, 1e-3)),
+        // A long one, P far along its axis: only the symmetric planes' geodesics reach S.
+        (Vector3::new(2.322, 0.3866, 8.803), Vector3::new(0.0, 0.0, 319.98), Vector3::new(0.0, 0.0, -170.9), (0, 1e-6)),
     ] {
         let e = ObstacleSet::Ellipsoid(Ellipsoid::new("e", radii, Frame::IDENTITY).unwrap());
         let w = e.wrap(&p, &s).unwrap();

@@ -6,6 +6,11 @@ use nalgebra::Vector3;
 
 use super::ROOT;
 
+/// A residual this small at a shot is a root as it stands: where P, the centre and S are
+/// collinear the symmetric planes hold roots whose every neighbour may miss S altogether (a
+/// long ellipsoid's narrow band of geodesics), so no sign change brackets them.
+pub(super) const EXACT: f64 = 1e-12;
+
 /// The ellipsoid's shape in its own frame.
 pub(super) struct Shape {
     pub(super) r: Vector3<f64>,
@@ -178,7 +183,9 @@ impl Problem {
     }
 
     /// Integrates from angle φ, each step `factor` times the local radius of curvature (at most
-    /// `factor` times [`Problem::cap`]), to the closest approach to S, noting on the way where
+    /// `factor` times [`Problem::cap`], and `factor` times the largest semi-axis: along a thin
+    /// rim the normal section is all but flat, and a step of its radius of curvature left the
+    /// ellipsoid behind), to the closest approach to S, noting on the way where
     /// S's tangent plane is reached, if it is: the shot for each [`End`] (`None` for the
     /// tangent one when the geodesic passes S without reaching that plane, or starts in front
     /// of it). Checking the closest approach in every step keeps a step from jumping over the
@@ -202,7 +209,7 @@ impl Problem {
         // A path through x is at least |Px| + |xS| long: past the bound it can only be longer
         // than the one already known to exist.
         while s < self.max_length && (x - self.p).norm() + (self.s - x).norm() <= self.bound {
-            let h = self.shape.step_length(&x, &v, factor).min(factor * self.cap);
+            let h = self.shape.step_length(&x, &v, factor).min(factor * self.cap).min(factor * self.shape.r.max());
             if !(h.is_finite() && h > 0.0) {
                 break; // a degenerate direction: no geodesic to follow
             }
@@ -293,7 +300,7 @@ impl Problem {
     pub(super) fn resolve(&mut self, phi: f64, factor: f64) -> Option<(f64, Shot)> {
         let mut samples: Vec<(f64, Shot)> = Vec::new();
         if let Some(centre) = self.shoot(phi, factor) {
-            if centre.psi == 0.0 {
+            if centre.psi.abs() <= EXACT {
                 return Some((phi, centre));
             }
             samples.push((phi, centre));

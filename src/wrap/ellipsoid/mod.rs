@@ -44,7 +44,7 @@ use nalgebra::Vector3;
 use super::tangency::{is_inside, segment_distance_to_origin, ON_SURFACE};
 use super::{in_own_scale, Solve, Status, WrapResult};
 use crate::error::{Error, Result};
-use geodesic::{basis, brackets, End, Problem, Shape, Shot, Start};
+use geodesic::{basis, brackets, End, Problem, Shape, Shot, Start, EXACT};
 use scan::upper_bound;
 
 /// How hard the solver works; [`Settings::default`] is what [`wrap_ellipsoid`] uses.
@@ -195,6 +195,13 @@ impl Problem {
             phis.iter().map(|&phi| self.integrate(phi, coarse, false)).collect();
         let n = phis.len();
         let mut roots: Vec<Root> = Vec::new();
+        for (&phi, (passing, tangent)) in phis.iter().zip(&scan) {
+            // Roots as they stand ([`EXACT`]): the end condition's own residual is zero there.
+            let own = if s_on { passing } else { tangent };
+            if let Some(shot) = own.filter(|shot| shot.psi.abs() <= EXACT) {
+                roots.push(Root { phi, passing: s_on.then_some(phi), shot });
+            }
+        }
         for k in 0..n {
             let (a, b) = (scan[k], scan[(k + 1) % n]);
             let hi_phi = if k + 1 == n { phis[0] + std::f64::consts::TAU } else { phis[k + 1] };

@@ -13,11 +13,13 @@ struct Params {
     n_moments: u32,     // coordinates to take moment arms about (0: none)
 }
 
-// The instantaneous motion of one coordinate at one pose: rotation about `axis` through
-// `centre`, root frame (src/kinematics/motion.rs, CoordinateMotion).
+// The instantaneous motion of one coordinate at one pose: rotation about `axis` (times the
+// rate of turn) through `centre`, which moves at `linear`, root frame
+// (src/kinematics/motion.rs, CoordinateMotion).
 struct Motion {
     axis: vec4<f32>,    // w unused
     centre: vec4<f32>,  // w unused
+    linear: vec4<f32>,  // w unused
 }
 
 struct LineDesc {
@@ -56,7 +58,7 @@ fn velocity(pose: u32, k: u32, body: u32, x: vec3<f32>) -> vec3<f32> {
         return vec3<f32>(0.0);
     }
     let m = motions[pose * params.n_moments + k];
-    return cross(m.axis.xyz, x - m.centre.xyz);
+    return cross(m.axis.xyz, x - m.centre.xyz) + m.linear.xyz;
 }
 
 // Adds û·(v_b − v_a) of the straight piece a → b to every moment coordinate's dL/dq.

@@ -190,7 +190,11 @@ fn workload_grid(model: &Model, lines: &[Line], evals: usize) -> Grid {
     let coordinate = model.sweep.first().map_or(0, |a| a.coordinate);
     let c = &model.coordinates[coordinate];
     let (lo, hi) = model.sweep.first().map_or((c.min, c.max), |a| (a.value(0), a.value(a.len().saturating_sub(1))));
-    Grid::new(model, vec![crate::model::GridAxis::spanning(coordinate, lo.to_degrees(), hi.to_degrees(), n_poses)])
+    let (lo, hi) = match c.kind {
+        crate::model::CoordinateKind::Rotational => (lo.to_degrees(), hi.to_degrees()),
+        crate::model::CoordinateKind::Translational | crate::model::CoordinateKind::Coupled => (lo, hi),
+    };
+    Grid::new(model, vec![crate::model::GridAxis::spanning(coordinate, lo, hi, n_poses).of_kind(c.kind)])
 }
 
 /// The iteration counts of every iterative obstacle set among `lines` over the workload's poses,

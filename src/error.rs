@@ -33,6 +33,20 @@ pub enum Error {
         /// What is wrong, with the value.
         message: String,
     },
+    /// An OpenSim model file that cannot be read: where in it, which element, what is wrong.
+    #[error("{file}:{line}:{column}: {element}: {message}")]
+    Osim {
+        /// The .osim file.
+        file: String,
+        /// 1-based line of the element (0: the file as a whole).
+        line: u32,
+        /// 1-based column.
+        column: u32,
+        /// The element, e.g. `<WrapTorus name="knee">`.
+        element: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// A pose batch that cannot be produced (unknown coordinate, bad grid, bad pose file).
     #[error("{source_name}: {message}")]
     Poses {

@@ -110,6 +110,12 @@ impl Frame {
         Frame { origin: self.to_parent(&inner.origin), axes: self.axes * inner.axes }
     }
 
+    /// The parent frame expressed in this frame: `self.compose(&self.inverse())` is the identity.
+    #[inline]
+    pub fn inverse(&self) -> Frame {
+        Frame { origin: -self.axes.tr_mul(&self.origin), axes: self.axes.transpose() }
+    }
+
     /// The frame `other`, given in this frame's parent, expressed in this frame: the inverse of
     /// [`Frame::compose`] (`self.compose(&self.relative(other))` is `other`).
     #[inline]

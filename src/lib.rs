@@ -25,6 +25,7 @@
 pub mod bench;
 pub mod codes;
 pub mod commands;
+pub mod compare;
 pub mod error;
 pub mod evaluate;
 pub mod fit;

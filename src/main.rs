@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use musclewrap::commands::{bench, eval, fit, info, inspect, sweep};
+use musclewrap::commands::{bench, eval, fit, import, info, inspect, sweep};
 
 #[derive(Parser)]
 #[command(name = "musclewrap", version, about = "Muscle paths wrapping over bones (Garner & Pandy obstacle sets)")]
@@ -26,6 +26,8 @@ enum Command {
     /// set, a model's lines that have a GPU kernel and its whole sweep; prints a table and writes
     /// bench.json.
     Bench(bench::Args),
+    /// Read an OpenSim model (.osim) and write musclewrap's model file (TOML) of it.
+    Import(import::Args),
     /// Fit a plane, sphere, ellipsoid, cylinder or polynomial line to digitised points (van der
     /// Helm, Appendices A-E); prints the parameters, the mean residual and a TOML snippet.
     Fit(fit::Args),
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Fit(args) => fit::run(&args),
+        Command::Import(args) => import::run(&args),
         Command::Info => info::run(),
     };
     match outcome {

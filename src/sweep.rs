@@ -21,7 +21,7 @@ use crate::output::csv::{lines_csv, ResultsCsv};
 use crate::output::files::{remove_previous_run, write_atomic};
 use crate::output::plot::{muscle_plots, Curves, MAX_PLOTTED_POSES};
 use crate::output::summary::{Seconds, SweepSummary};
-use crate::poses::{CsvRows, Grid, NpyRows, PoseSource};
+use crate::poses::{CsvRows, Grid, MotRows, NpyRows, PoseSource};
 
 /// Where the poses come from.
 pub enum PoseInput {
@@ -31,6 +31,8 @@ pub enum PoseInput {
     Csv(PathBuf),
     /// An .npy file, one column per model coordinate.
     Npy(PathBuf),
+    /// An OpenSim motion file (.mot, .sto), with `FROM=TO` renames of its column labels.
+    Mot(PathBuf, Vec<(String, String)>),
 }
 
 /// How to run a sweep.
@@ -93,21 +95,30 @@ pub fn straight_line(line: &Line) -> Line {
     l
 }
 
-/// Opens the pose source: the source, the coordinates moment arms are taken about, and the
-/// grid when the poses come from one.
-fn open_poses(model: &Model, input: PoseInput) -> Result<(PoseSource, Vec<usize>, Option<Vec<GridAxis>>)> {
+/// An opened pose source: the source, the coordinates moment arms are taken about, the grid
+/// when the poses come from one, and what the user should read about it.
+type OpenPoses = (PoseSource, Vec<usize>, Option<Vec<GridAxis>>, Vec<String>);
+
+/// Opens the pose source.
+fn open_poses(model: &Model, input: PoseInput) -> Result<OpenPoses> {
     Ok(match input {
         PoseInput::Grid(axes) => {
             let swept: Vec<usize> = axes.iter().map(|a| a.coordinate).collect();
-            (PoseSource::Grid(Grid::new(model, axes.clone())), swept, Some(axes))
+            (PoseSource::Grid(Grid::new(model, axes.clone())), swept, Some(axes), Vec::new())
         }
         PoseInput::Csv(path) => {
             let rows = CsvRows::open(model, &path)?;
             let swept = rows.columns().to_vec();
-            (PoseSource::Rows(Box::new(rows)), swept, None)
+            (PoseSource::Rows(Box::new(rows)), swept, None, Vec::new())
         }
         PoseInput::Npy(path) => {
-            (PoseSource::Rows(Box::new(NpyRows::open(model, &path)?)), (0..model.coordinates.len()).collect(), None)
+            let rows = NpyRows::open(model, &path)?;
+            (PoseSource::Rows(Box::new(rows)), (0..model.coordinates.len()).collect(), None, Vec::new())
+        }
+        PoseInput::Mot(path, renames) => {
+            let (rows, notes) = MotRows::open(model, &path, &renames)?;
+            let swept = rows.coordinates();
+            (PoseSource::Rows(Box::new(rows)), swept, None, notes)
         }
     })
 }
@@ -135,9 +146,13 @@ pub fn run(
 ) -> Result<SweepReport> {
     let t_setup = Instant::now();
     let out = &opts.out_dir;
+    // The poses first: a pose file that cannot be read leaves the previous run's files alone.
+    let (mut source, swept, grid_axes, notes) = open_poses(model, input)?;
+    for note in &notes {
+        events(Event::Note(note));
+    }
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.display().to_string(), source })?;
     remove_previous_run(out)?;
-    let (mut source, swept, grid_axes) = open_poses(model, input)?;
     let lines = model.lines();
     let (n_lines, n_m) = (lines.len(), swept.len());
     let mut evaluator = Evaluator::new(model, lines.clone(), opts.device, opts.chunk_poses, &swept)?;
@@ -147,7 +162,7 @@ pub fn run(
     let on_gpu = evaluator.on_gpu();
     let adapter = evaluator.adapter().map_or("CPU (f64)".to_string(), |a| a.to_string());
 
-    let mut arrays = Arrays::create(out, n_lines, n_m, model.coordinates.len(), on_gpu.iter().any(|&g| g))?;
+    let mut arrays = Arrays::create(out, n_lines, n_m, &model.coordinates, on_gpu.iter().any(|&g| g))?;
     let mut results = if opts.results_csv {
         Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept)?)
     } else {

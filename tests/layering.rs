@@ -22,6 +22,7 @@ const STOPS: &[(&str, usize)] = &[
     ("output", 7),
     ("sweep", 8),
     ("bench", 8),
+    ("compare", 8),
     ("commands", 9),
 ];
 

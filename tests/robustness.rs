@@ -7,6 +7,7 @@
 mod common;
 
 use common::{frame, rel, rng, unit};
+use musclewrap::wrap::{Quadrant, WrapCylinder, WrapSphere};
 use musclewrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, Frame, ObstacleSet, Sphere, Status};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -28,7 +29,18 @@ fn sets(rng: &mut ChaCha8Rng) -> Vec<ObstacleSet> {
             v: Cylinder::new("v", -sign * 0.7 * r, offset).unwrap(),
         }),
         ObstacleSet::Ellipsoid(Ellipsoid::new("ellipsoid", radii, f).unwrap()),
+        ObstacleSet::WrapSphere(WrapSphere {
+            sphere: Sphere::new("wrap_sphere", r, f).unwrap(),
+            quadrant: quadrant(rng),
+        }),
+        ObstacleSet::WrapCylinder(WrapCylinder::new("wrap_cylinder", r, 3.0 * r, quadrant(rng), f).unwrap()),
     ]
+}
+
+/// Any of OpenSim's quadrants, all among them.
+fn quadrant(rng: &mut ChaCha8Rng) -> Quadrant {
+    let names = ["all", "+x", "-x", "+y", "-y", "+z", "-z"];
+    Quadrant::parse(names[rng.random_range(0..names.len())]).unwrap()
 }
 
 /// A point on the surface of `set` (U's for the double cylinder), to the last bit it can be.
@@ -46,6 +58,11 @@ fn on_surface(set: &ObstacleSet, rng: &mut ChaCha8Rng) -> Vector3<f64> {
             o.u.frame().to_parent(&Vector3::new(d.x, d.y, u.z))
         }
         ObstacleSet::Ellipsoid(o) => o.frame().to_parent(&u.component_mul(o.radii())),
+        ObstacleSet::WrapSphere(o) => o.sphere.frame().to_parent(&(u * o.sphere.radius())),
+        ObstacleSet::WrapCylinder(o) => {
+            let d = Vector3::new(u.x, u.y, 0.0).normalize() * o.radius();
+            o.frame().to_parent(&Vector3::new(d.x, d.y, u.z * o.length() / 2.0))
+        }
     }
 }
 
@@ -75,6 +92,11 @@ fn nearby_on_surface(set: &ObstacleSet, p: &Vector3<f64>, d: f64, rng: &mut ChaC
             to_surface(o.u.frame(), o.u.frame().to_local(p), Vector3::repeat(o.u.radius().abs()), true)
         }
         ObstacleSet::Ellipsoid(o) => to_surface(o.frame(), o.frame().to_local(p), *o.radii(), false),
+        ObstacleSet::WrapSphere(o) => {
+            let f = o.sphere.frame();
+            to_surface(f, f.to_local(p), Vector3::repeat(o.sphere.radius()), false)
+        }
+        ObstacleSet::WrapCylinder(o) => to_surface(o.frame(), o.frame().to_local(p), Vector3::repeat(o.radius()), true),
     }
 }
 
@@ -86,6 +108,8 @@ fn around(set: &ObstacleSet, rng: &mut ChaCha8Rng) -> Vector3<f64> {
         ObstacleSet::CappedCylinder(o) => (o.frame().origin, o.radius().abs()),
         ObstacleSet::DoubleCylinder(o) => (o.u.frame().origin, o.u.radius().abs()),
         ObstacleSet::Ellipsoid(o) => (o.frame().origin, o.radii().max()),
+        ObstacleSet::WrapSphere(o) => (o.sphere.frame().origin, o.sphere.radius()),
+        ObstacleSet::WrapCylinder(o) => (o.frame().origin, o.radius()),
     };
     origin + unit(rng) * size * rng.random_range(1.05..4.0)
 }
@@ -93,7 +117,7 @@ fn around(set: &ObstacleSet, rng: &mut ChaCha8Rng) -> Vector3<f64> {
 #[test]
 fn no_path_is_shorter_than_its_chord() {
     let mut rng = rng(18);
-    let mut counted = [0usize; 5];
+    let mut counted = [0usize; 7];
     for case in 0..3000 {
         for (k, set) in sets(&mut rng).iter().enumerate() {
             // Either end, or both, on the surface to the last bit (both also a hair apart, as the
@@ -177,6 +201,13 @@ fn scale_set(set: &ObstacleSet, k: f64) -> ObstacleSet {
         }
         ObstacleSet::DoubleCylinder(o) => ObstacleSet::DoubleCylinder(DoubleCylinder { u: c(&o.u), v: c(&o.v) }),
         ObstacleSet::Ellipsoid(o) => ObstacleSet::Ellipsoid(Ellipsoid::new("e", o.radii() * k, f(o.frame())).unwrap()),
+        ObstacleSet::WrapSphere(o) => ObstacleSet::WrapSphere(WrapSphere {
+            sphere: Sphere::new("s", o.sphere.radius() * k, f(o.sphere.frame())).unwrap(),
+            quadrant: o.quadrant,
+        }),
+        ObstacleSet::WrapCylinder(o) => ObstacleSet::WrapCylinder(
+            WrapCylinder::new("c", o.radius() * k, o.length() * k, o.quadrant(), f(o.frame())).unwrap(),
+        ),
     }
 }
 

@@ -33,7 +33,7 @@ pub struct Args {
 
 /// Runs the workloads and prints the table.
 pub fn run(args: &Args) -> Result<ExitCode> {
-    let (m, _) = load_model(&args.model)?;
+    let (m, _) = load_model(&args.model, Default::default())?;
     check_writable(&args.out)?;
     let model = args.model.as_str();
     let name = std::path::Path::new(model).file_stem().map_or(model.to_string(), |s| s.to_string_lossy().to_string());

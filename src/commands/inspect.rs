@@ -20,7 +20,7 @@ pub struct Args {
 
 /// Prints every line at the pose the `--set` values give.
 pub fn run(args: &Args) -> Result<ExitCode> {
-    let (model, _) = load_model(&args.model)?;
+    let (model, _) = load_model(&args.model, Default::default())?;
     let mut q = model.default_pose();
     for s in &args.set {
         let bad = |m: &str| Error::Poses { source_name: "--set".into(), message: format!("{s}: {m}") };
@@ -28,7 +28,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         let c = model.coordinate(name.trim()).ok_or_else(|| bad("unknown coordinate"))?;
         let v: f64 =
             value.trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| bad("not a finite number"))?;
-        q[c] = v.to_radians();
+        q[c] = model.coordinates[c].from_file(v);
     }
     let mut out = BufWriter::new(std::io::stdout().lock());
     for value in inspect(&model, &q) {

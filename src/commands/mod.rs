@@ -4,19 +4,32 @@
 pub mod bench;
 pub mod eval;
 pub mod fit;
+pub mod import;
 pub mod info;
 pub mod inspect;
 pub mod sweep;
 
 use crate::error::Result;
-use crate::model::{file, Model};
+use crate::model::{file, osim, Model};
 
-/// A model by name: `k2_shoulder` or `garner_elbow` (embedded), else a file; with the label the
-/// reports give it.
-pub fn load_model(name: &str) -> Result<(Model, String)> {
+/// A model by name: `k2_shoulder` or `garner_elbow` (embedded), else a file, TOML or OpenSim's
+/// .osim; with the label the reports give it. What the OpenSim reader noted is printed.
+pub fn load_model(name: &str, options: osim::Options) -> Result<(Model, String)> {
     match name {
         "k2_shoulder" => Ok((file::k2_shoulder()?, "embedded k2_shoulder".into())),
         "garner_elbow" => Ok((file::garner_elbow()?, "embedded garner_elbow".into())),
+        path if is_osim(path) => {
+            let (model, import) = osim::load(std::path::Path::new(path), options)?;
+            for note in &import.notes {
+                eprintln!("note: {note}");
+            }
+            Ok((model, path.to_string()))
+        }
         path => Ok((file::load(std::path::Path::new(path))?, path.to_string())),
     }
+}
+
+/// Whether a model file is OpenSim's (by its extension, `.osim`).
+pub fn is_osim(path: &str) -> bool {
+    std::path::Path::new(path).extension().is_some_and(|e| e.eq_ignore_ascii_case("osim"))
 }

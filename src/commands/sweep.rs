@@ -7,7 +7,7 @@ use super::load_model;
 use crate::error::{Error, Result};
 use crate::evaluate::DeviceChoice;
 use crate::model::file::check_grid;
-use crate::model::Model;
+use crate::model::{osim, Model};
 use crate::output::files::check_writable;
 use crate::poses::{out_of_range, parse_grid_arg};
 use crate::sweep::{Event, PoseInput, SweepOptions, SweepReport};
@@ -15,17 +15,22 @@ use crate::sweep::{Event, PoseInput, SweepOptions, SweepReport};
 /// Arguments of `musclewrap sweep`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A model file (TOML), or an embedded model: `k2_shoulder` (the default) or `garner_elbow`.
+    /// A model file (TOML, or OpenSim's .osim), or an embedded model: `k2_shoulder` (the
+    /// default) or `garner_elbow`.
     #[arg(default_value = "k2_shoulder")]
     pub model: String,
     /// A grid axis NAME=START:STOP:STEP in degrees (repeat for a multi-axis grid); the other
     /// coordinates stay at their defaults. Default: the model's `[sweep]`.
     #[arg(long = "grid", value_name = "NAME=START:STOP:STEP")]
     pub grid: Vec<String>,
-    /// Poses from a file instead: CSV (header = coordinate names, degrees) or .npy (one column
-    /// per model coordinate, in the model's order, degrees).
+    /// Poses from a file instead: CSV (header = coordinate names, degrees), .npy (one column
+    /// per model coordinate, in the model's order, degrees) or an OpenSim motion file (.mot,
+    /// .sto).
     #[arg(long, value_name = "FILE", conflicts_with = "grid")]
     pub poses: Option<std::path::PathBuf>,
+    /// A motion file's column label FROM read as the coordinate TO (repeat).
+    #[arg(long = "rename", value_name = "FROM=TO")]
+    pub rename: Vec<String>,
     /// Where to evaluate: auto (a hardware GPU, else the CPU), the GPU or the CPU.
     #[arg(long, value_enum, default_value_t = Device::Auto)]
     pub device: Device,
@@ -53,6 +58,10 @@ pub struct Args {
     /// Poses per chunk (the GPU may take fewer): memory grows with it, speed barely.
     #[arg(long, default_value_t = 16_384)]
     pub chunk: usize,
+    /// An OpenSim model's wrap objects that musclewrap cannot wrap are left out of the paths
+    /// that name them (a note each) instead of refusing the model.
+    #[arg(long)]
+    pub skip_unsupported: bool,
 }
 
 /// Where `sweep` evaluates.
@@ -69,7 +78,7 @@ pub enum Device {
 
 /// Runs the sweep; the exit code is non-zero when the check failed.
 pub fn run(args: &Args) -> Result<ExitCode> {
-    let (model, model_source) = load_model(&args.model)?;
+    let (model, model_source) = load_model(&args.model, osim::Options { skip_unsupported: args.skip_unsupported })?;
     let input = pose_input(args, &model, &model_source)?;
     check_writable(&args.out)?;
     let opts = SweepOptions {
@@ -97,8 +106,12 @@ pub fn run(args: &Args) -> Result<ExitCode> {
 /// the model's own `[sweep]`.
 fn pose_input(args: &Args, model: &Model, model_source: &str) -> Result<PoseInput> {
     if let Some(path) = &args.poses {
-        let is_npy = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-        return Ok(if is_npy { PoseInput::Npy(path.clone()) } else { PoseInput::Csv(path.clone()) });
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        return Ok(match ext.as_str() {
+            "npy" => PoseInput::Npy(path.clone()),
+            "mot" | "sto" => PoseInput::Mot(path.clone(), renames(&args.rename)?),
+            _ => PoseInput::Csv(path.clone()),
+        });
     }
     if args.grid.is_empty() {
         if model.sweep.is_empty() {
@@ -118,6 +131,18 @@ fn pose_input(args: &Args, model: &Model, model_source: &str) -> Result<PoseInpu
         eprintln!("musclewrap: warning: {w}");
     }
     Ok(PoseInput::Grid(axes))
+}
+
+/// `--rename FROM=TO` pairs.
+fn renames(args: &[String]) -> Result<Vec<(String, String)>> {
+    args.iter()
+        .map(|a| match a.split_once('=') {
+            Some((from, to)) if !from.trim().is_empty() && !to.trim().is_empty() => {
+                Ok((from.trim().to_string(), to.trim().to_string()))
+            }
+            _ => Err(Error::Poses { source_name: "--rename".into(), message: format!("{a}: expected FROM=TO") }),
+        })
+        .collect()
 }
 
 /// The sweep's progress on standard error: a bar in a terminal (shown once the run has lasted

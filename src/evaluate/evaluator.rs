@@ -225,7 +225,8 @@ impl<'m> Evaluator<'m> {
     }
 
     /// Evaluates every pose of `source`, chunk by chunk (at most `chunk_poses` poses each), and
-    /// hands each chunk to `sink` in order. On the GPU two chunks are in flight: one computes
+    /// hands each chunk to `sink` in order, each pose first made what the model allows
+    /// ([`Model::complete`]). On the GPU two chunks are in flight: one computes
     /// while the CPU lines of the previous one are evaluated and its results read back.
     /// Returns the number of poses.
     pub fn run(
@@ -241,6 +242,10 @@ impl<'m> Evaluator<'m> {
         loop {
             let mut poses = Vec::with_capacity(chunk_poses * n);
             let got = source.next_chunk(n, chunk_poses, &mut poses)?;
+            if self.model.constrains_poses() && n > 0 {
+                // Locked coordinates at their defaults, couplers' dependents following theirs.
+                poses.chunks_exact_mut(n).for_each(|q| self.model.complete(q));
+            }
             if got > 0 {
                 if self.gpu.is_some() {
                     self.start_chunk(&poses, got)?;

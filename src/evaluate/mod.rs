@@ -2,7 +2,8 @@
 //! arms about chosen coordinates.
 //!
 //! - [`mod@reference`]: the f64 reference for one line at one pose, the oracle of every faster path;
-//!   [`moment_arm`]: its analytic moment arms (and central differences to check them).
+//!   [`moment_arm`]: its analytic moment arms (and central differences to check them);
+//!   [`path_wrap`]: the path of a line whose OpenSim wraps find their own segments.
 //! - [`plan`]: the closed-form plan, which lines the batch executors take and what they are
 //!   made of, built once and read by each executor: the CPU batch path ([`cpu`]) and the GPU
 //!   kernels ([`gpu`]).
@@ -14,9 +15,10 @@ pub mod cpu;
 pub mod evaluator;
 pub mod gpu;
 pub mod moment_arm;
+pub mod path_wrap;
 pub mod plan;
 pub mod reference;
 
 pub use batch::{Batch, Chunk};
 pub use evaluator::{DeviceChoice, Evaluator, SOFTWARE_CHUNK_EVALUATIONS};
-pub use reference::{evaluate_line, evaluate_line_placed, LineResult};
+pub use reference::{evaluate_line, evaluate_line_placed, line_path, LineResult, PathPoint};

@@ -11,12 +11,13 @@
 
 use nalgebra::Vector3;
 
+use super::path_wrap::wrap_line;
 use super::reference::evaluate_line;
 use crate::codes::Status;
 use crate::frame::Frame;
 use crate::kinematics::motion::velocity;
 use crate::kinematics::{body_frames, coordinate_motions, place_obstacles, visit_pieces, CoordinateMotion, LinePiece};
-use crate::model::{Line, Model, ObstacleShape};
+use crate::model::{Line, LineElement, LinePoint, Model, ObstacleShape};
 use crate::wrap::{ObstacleSet, WrapResult};
 
 /// The straight pieces of a wrapped path, as index pairs into its points: P–Q and T–S, and G–H
@@ -69,8 +70,23 @@ pub fn moment_arms_placed(
     coordinates: &[usize],
 ) -> Vec<f64> {
     let mut dl = vec![0.0; coordinates.len()];
-    let mut add = |a: &Vector3<f64>, ab: usize, b: &Vector3<f64>, bb: usize| {
-        let d = b - a;
+    // The velocity of a point of the path under coordinate c: its body's, and for a point that
+    // moves in its body, its own drift there too.
+    let point_velocity = |m: &CoordinateMotion, c: usize, x: &Vector3<f64>, body: usize, moving: Option<u32>| {
+        let v = velocity(model, m, body, x);
+        match moving.map(|i| &line.elements[i as usize]) {
+            Some(LineElement::Point(LinePoint { moving: Some(mp), .. })) => {
+                let rate = match m.coupled {
+                    None => mp.rate(q, c),
+                    Some((other, f, _)) => mp.rate(q, c) + mp.rate(q, other) * f,
+                };
+                v + frames[body].axes * rate
+            }
+            _ => v,
+        }
+    };
+    let mut add = |a: (&Vector3<f64>, usize, Option<u32>), b: (&Vector3<f64>, usize, Option<u32>)| {
+        let d = b.0 - a.0;
         let n = d.norm();
         if n == 0.0 {
             return;
@@ -78,18 +94,32 @@ pub fn moment_arms_placed(
         let u = d / n;
         for (k, &c) in coordinates.iter().enumerate() {
             let m = &motions[c];
-            dl[k] += u.dot(&(velocity(model, m, bb, b) - velocity(model, m, ab, a)));
+            dl[k] += u.dot(&(point_velocity(m, c, b.0, b.1, b.2) - point_velocity(m, c, a.0, a.1, a.2)));
         }
     };
+    if !line.wraps.is_empty() {
+        let w = wrap_line(model, line, q, frames, placed);
+        for (i, j) in w.straight_pieces() {
+            let (a, b) = (&w.nodes[i].anchor, &w.nodes[j].anchor);
+            add((&a.x, a.body, a.moving), (&b.x, b.body, b.moving));
+        }
+        return dl.into_iter().map(|d| 0.0 - d).collect();
+    }
     visit_pieces(line, q, frames, placed, |piece| match piece {
-        LinePiece::Straight(a, b) => add(&a.x, a.body, &b.x, b.body),
+        LinePiece::Straight(a, b) => add((&a.x, a.body, a.moving), (&b.x, b.body, b.moving)),
         LinePiece::Wrap { obstacle, placed: set, p, s } => {
             let w = set.wrap_finite(&p.x, &s.x);
             let points = w.points();
+            let n = points.len();
             let bodies = point_bodies(model, obstacle, &w, p.body, s.body);
-            let pieces = if w.status == Status::Wrapped { straight_pieces(points.len()) } else { &[(0, 1)] };
+            let moving = |i: usize| match i {
+                0 => p.moving,
+                i if i == n - 1 => s.moving,
+                _ => None,
+            };
+            let pieces = if w.status == Status::Wrapped { straight_pieces(n) } else { &[(0, 1)] };
             for &(i, j) in pieces {
-                add(&points[i], bodies[i], &points[j], bodies[j]);
+                add((&points[i], bodies[i], moving(i)), (&points[j], bodies[j], moving(j)));
             }
         }
     });

@@ -1,6 +1,7 @@
 //! The closed-form plan: which lines the batch executors take, and what each of them is made
-//! of. A line is closed-form when every point of it is fixed on a body (no conditional via
-//! point) and it wraps at most one obstacle, a sphere or a cylinder (Appendices C and D). Its
+//! of. A line is closed-form when every point of it is fixed on a body (no conditional or
+//! moving point) and it wraps at most one obstacle between given points, a sphere or a
+//! cylinder (Appendices C and D). Its
 //! straight pieces with both ends on one body have the same length at every pose, measured here
 //! once; its other pieces (the wrap, and the straight pieces between two bodies) are evaluated
 //! per pose.
@@ -51,13 +52,16 @@ pub struct ClosedForm {
 }
 
 impl ClosedForm {
-    /// The closed form of `line`, or `None` when it has a conditional via point, more than one
-    /// obstacle, or an obstacle other than a sphere or a cylinder.
+    /// The closed form of `line`, or `None` when it has a conditional or moving point, OpenSim
+    /// wraps, more than one obstacle, or an obstacle other than a sphere or a cylinder.
     pub fn of(model: &Model, line: &Line) -> Option<ClosedForm> {
+        if !line.wraps.is_empty() {
+            return None;
+        }
         let mut form = ClosedForm { points: Vec::new(), wrap: None };
         for e in &line.elements {
             match e {
-                LineElement::Point(p) if p.condition.is_some() => return None,
+                LineElement::Point(p) if p.condition.is_some() || p.moving.is_some() => return None,
                 LineElement::Point(p) => form.points.push((p.body, p.point)),
                 LineElement::Obstacle(o) => {
                     let obstacle = &model.obstacles[*o];

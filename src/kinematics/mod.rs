@@ -6,20 +6,22 @@
 pub mod motion;
 pub mod pieces;
 
-use nalgebra::{Matrix3, Rotation3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::frame::Frame;
-use crate::model::{Joint, Model};
+use crate::model::{Joint, Model, SpatialJoint};
 
-pub use motion::{coordinate_motions, moves_with, CoordinateMotion};
+pub use motion::{coordinate_motions, moves_with, CoordinateMotion, JointMotion};
 pub use pieces::{
     bounding_points_in_obstacle_frames, line_pieces, place_obstacle, place_obstacles, visit_pieces, Anchor, LinePiece,
 };
 
-/// The rotation R(q) of a joint at pose `q` (radians, all of the model's coordinates).
+/// The rotation R(q) of a joint at pose `q` (radians, all of the model's coordinates); for an
+/// OpenSim joint, the rotation of its child frame C in its parent frame F.
 pub fn joint_rotation(joint: &Joint, q: &[f64]) -> Matrix3<f64> {
     match joint {
         Joint::Root | Joint::Fixed { .. } => Matrix3::identity(),
+        Joint::Spatial(s) => spatial_rotation(s, q, 3),
         Joint::Hinge { axis, coordinate, .. } => Rotation3::from_axis_angle(axis, q[*coordinate]).into_inner(),
         Joint::Ball { axes, sequence, extrinsic, coordinates, .. } => {
             let r = |k: usize| Rotation3::from_axis_angle(&sequence[k].unit(), q[coordinates[k]]).into_inner();
@@ -50,11 +52,31 @@ fn chain(model: &Model, joint: impl Fn(usize) -> Frame, frames: &mut Vec<Frame>)
     }
 }
 
+/// R(a₁, f₁) ⋯ R(a_k, f_k): the first `k` rotations of an OpenSim joint ([`SpatialJoint`]).
+pub fn spatial_rotation(joint: &SpatialJoint, q: &[f64], k: usize) -> Matrix3<f64> {
+    joint.rotations[..k].iter().fold(Matrix3::identity(), |r, a| match a.value(q) {
+        0.0 => r,
+        angle => r * Rotation3::from_axis_angle(&a.axis, angle).into_inner(),
+    })
+}
+
+/// The translation p of an OpenSim joint's child frame C in its parent frame F.
+pub fn spatial_translation(joint: &SpatialJoint, q: &[f64]) -> Vector3<f64> {
+    joint.translations.iter().fold(Vector3::zeros(), |p, a| match a.value(q) {
+        0.0 => p,
+        d => p + a.axis.into_inner() * d,
+    })
+}
+
 /// A body's frame in its parent's, by its joint at pose `q`: x_parent = c_parent + R (x_child −
-/// c_child) (the root's: the identity).
+/// c_child), or F · X(q) · C⁻¹ for an OpenSim joint (the root's: the identity).
 fn joint_frame(joint: &Joint, q: &[f64]) -> Frame {
     let (centre, child_centre) = match joint {
         Joint::Root => return Frame::IDENTITY,
+        Joint::Spatial(s) => {
+            let x = Frame { origin: spatial_translation(s, q), axes: spatial_rotation(s, q, 3) };
+            return s.parent_frame.compose(&x).compose(&s.child_frame.inverse());
+        }
         Joint::Fixed { centre, child_centre }
         | Joint::Hinge { centre, child_centre, .. }
         | Joint::Ball { centre, child_centre, .. } => (*centre, *child_centre),
@@ -69,6 +91,7 @@ fn joint_coordinates(joint: &Joint) -> &[usize] {
         Joint::Root | Joint::Fixed { .. } => &[],
         Joint::Hinge { coordinate, .. } => std::slice::from_ref(coordinate),
         Joint::Ball { coordinates, .. } => coordinates,
+        Joint::Spatial(s) => &s.coordinates,
     }
 }
 

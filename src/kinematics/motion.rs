@@ -1,34 +1,86 @@
-//! The instantaneous motion of each coordinate: the rotation it gives its body and every body
-//! below it in the tree, from which the velocity of any point of the model follows.
+//! The instantaneous motion of each coordinate: the turn and the drift it gives its body and
+//! every body below it in the tree, from which the velocity of any point of the model follows.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use super::{spatial_rotation, spatial_translation};
 use crate::frame::Frame;
-use crate::model::{Joint, Model};
+use crate::model::{Joint, Model, SpatialJoint};
 
-/// The instantaneous motion a coordinate gives its body and every body below it: rotation
-/// about `axis` through `centre`, both in the root frame.
+/// The instantaneous motion one joint gets from a coordinate, per unit rate of the coordinate:
+/// the bodies from `body` down turn about `axis` through `centre` at the axis's length and
+/// drift at `linear`, all in the root frame. A point x of such a body moves at
+/// axis × (x − centre) + linear. A coordinate tied to another by a coupler moves that one's
+/// joint too, at the rate the coupling gives (`coupled`).
 #[derive(Clone, Copy, Debug)]
 pub struct CoordinateMotion {
-    /// Unit axis of rotation, root frame.
+    /// The coordinate's own joint's part of it.
+    pub own: JointMotion,
+    /// For a coordinate tied to another by a coupler: that coordinate, its rate per unit rate
+    /// of this one, and its own joint's motion at that rate.
+    pub coupled: Option<(usize, f64, JointMotion)>,
+}
+
+/// One joint's part of a [`CoordinateMotion`].
+#[derive(Clone, Copy, Debug)]
+pub struct JointMotion {
+    /// Axis of rotation times the rate of turn, root frame (unit for a hinge or ball joint).
     pub axis: Vector3<f64>,
     /// A point on the axis, root frame.
     pub centre: Vector3<f64>,
+    /// The velocity of `centre` (zero unless the joint translates with the coordinate).
+    pub linear: Vector3<f64>,
     /// The body whose joint the coordinate drives.
     pub body: usize,
 }
 
-/// The motion of every coordinate at pose `q` (body frames `frames`).
+impl JointMotion {
+    /// No motion at all.
+    const NONE: JointMotion = JointMotion {
+        axis: Vector3::new(0.0, 0.0, 0.0),
+        centre: Vector3::new(0.0, 0.0, 0.0),
+        linear: Vector3::new(0.0, 0.0, 0.0),
+        body: 0,
+    };
+
+    /// The same motion at `rate` times the speed.
+    fn times(&self, rate: f64) -> JointMotion {
+        JointMotion { axis: self.axis * rate, linear: self.linear * rate, ..*self }
+    }
+}
+
+/// The motion of every coordinate at pose `q` (body frames `frames`), couplers included: the
+/// independent coordinate of a coupler dependent = f(independent) also moves the dependent
+/// one's joint at f′ times its rate, and the dependent one, along the coupling, the
+/// independent one's at 1/f′ (OpenSim's moment arms take both along the constraint).
 pub fn coordinate_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
-    let mut out =
-        vec![CoordinateMotion { axis: Vector3::zeros(), centre: Vector3::zeros(), body: 0 }; model.coordinates.len()];
+    let own = joint_motions(model, q, frames);
+    let mut out: Vec<CoordinateMotion> = own.iter().map(|&m| CoordinateMotion { own: m, coupled: None }).collect();
+    for k in &model.couplers {
+        let slope = k.function.derivative(q[k.independent]);
+        out[k.independent].coupled = Some((k.dependent, slope, own[k.dependent].times(slope)));
+        if slope != 0.0 {
+            out[k.dependent].coupled = Some((k.independent, 1.0 / slope, own[k.independent].times(1.0 / slope)));
+        }
+    }
+    out
+}
+
+/// Each coordinate's motion of its own joint.
+fn joint_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<JointMotion> {
+    let mut out = vec![JointMotion::NONE; model.coordinates.len()];
     for (b, body) in model.bodies.iter().enumerate() {
         let Some(parent) = body.parent else { continue };
         let f = &frames[parent];
+        let zero = Vector3::zeros();
         match &body.joint {
             Joint::Hinge { centre, axis, coordinate, .. } => {
-                out[*coordinate] =
-                    CoordinateMotion { axis: f.axes * axis.into_inner(), centre: f.to_parent(centre), body: b };
+                out[*coordinate] = JointMotion {
+                    axis: f.axes * axis.into_inner(),
+                    centre: f.to_parent(centre),
+                    linear: zero,
+                    body: b,
+                };
             }
             Joint::Ball { centre, axes, sequence, extrinsic, coordinates, .. } => {
                 let r = |k: usize| -> Matrix3<f64> {
@@ -43,14 +95,38 @@ pub fn coordinate_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<Coo
                     [e(0), r(0) * e(1), r(0) * r(1) * e(2)]
                 };
                 for k in 0..3 {
-                    out[coordinates[k]] =
-                        CoordinateMotion { axis: f.axes * axes * local[k], centre: f.to_parent(centre), body: b };
+                    out[coordinates[k]] = JointMotion {
+                        axis: f.axes * axes * local[k],
+                        centre: f.to_parent(centre),
+                        linear: zero,
+                        body: b,
+                    };
                 }
             }
+            Joint::Spatial(s) => spatial_motions(s, q, &f.compose(&s.parent_frame), b, &mut out),
             Joint::Root | Joint::Fixed { .. } => {}
         }
     }
     out
+}
+
+/// The motions an OpenSim joint's coordinates give it, its parent frame F at `f` in the root
+/// frame: in F, coordinate c turns the child at ω = Σ f_i'(q) (R₁ ⋯ R_{i−1}) a_i about the child
+/// frame's origin p, which drifts at Σ g_j'(q) t_j.
+fn spatial_motions(s: &SpatialJoint, q: &[f64], f: &Frame, body: usize, out: &mut [JointMotion]) {
+    let before: [Matrix3<f64>; 3] = [0, 1, 2].map(|k| spatial_rotation(s, q, k));
+    let centre = f.to_parent(&spatial_translation(s, q));
+    for &c in &s.coordinates {
+        let omega = s.rotations.iter().zip(&before).fold(Vector3::zeros(), |w, (a, r)| match a.rate(q, c) {
+            0.0 => w,
+            rate => w + r * a.axis.into_inner() * rate,
+        });
+        let drift = s.translations.iter().fold(Vector3::zeros(), |v, a| match a.rate(q, c) {
+            0.0 => v,
+            rate => v + a.axis.into_inner() * rate,
+        });
+        out[c] = JointMotion { axis: f.axes * omega, centre, linear: f.axes * drift, body };
+    }
 }
 
 /// Whether `body` is `ancestor` or lies below it in the tree.
@@ -69,8 +145,16 @@ pub fn moves_with(model: &Model, mut body: usize, ancestor: usize) -> bool {
 /// The velocity of the point `x` (root frame) fixed on `body` under the coordinate motion `m`,
 /// per unit rate of the coordinate.
 pub fn velocity(model: &Model, m: &CoordinateMotion, body: usize, x: &Vector3<f64>) -> Vector3<f64> {
+    let v = joint_velocity(model, &m.own, body, x);
+    match &m.coupled {
+        None => v,
+        Some((_, _, other)) => v + joint_velocity(model, other, body, x),
+    }
+}
+
+fn joint_velocity(model: &Model, m: &JointMotion, body: usize, x: &Vector3<f64>) -> Vector3<f64> {
     if moves_with(model, body, m.body) {
-        m.axis.cross(&(x - m.centre))
+        m.axis.cross(&(x - m.centre)) + m.linear
     } else {
         Vector3::zeros()
     }

@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 
 use super::body_frames;
 use crate::frame::Frame;
-use crate::model::{Line, LineElement, Model, ObstacleShape};
-use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Sphere};
+use crate::model::{Line, LineElement, LinePoint, Model, ObstacleShape};
+use crate::wrap::{CappedCylinder, Cylinder, DoubleCylinder, Ellipsoid, ObstacleSet, Sphere, WrapCylinder, WrapSphere};
 
 /// The obstacle `index` of `model` in the root frame, given the body frames at a pose.
 /// Radii and frames were validated when the model was loaded.
@@ -34,6 +34,13 @@ pub fn place_obstacle(model: &Model, index: usize, frames: &[Frame]) -> Obstacle
         ObstacleShape::Ellipsoid { radii, frame } => {
             ObstacleSet::Ellipsoid(Ellipsoid::new(&o.name, *radii, f.compose(frame)).expect(ok))
         }
+        ObstacleShape::WrapSphere { radius, frame, quadrant } => ObstacleSet::WrapSphere(WrapSphere {
+            sphere: Sphere::new(&o.name, *radius, f.compose(frame)).expect(ok),
+            quadrant: *quadrant,
+        }),
+        ObstacleShape::WrapCylinder { radius, length, frame, quadrant } => ObstacleSet::WrapCylinder(
+            WrapCylinder::new(&o.name, *radius, *length, *quadrant, f.compose(frame)).expect(ok),
+        ),
     }
 }
 
@@ -44,6 +51,16 @@ pub struct Anchor {
     pub x: Vector3<f64>,
     /// The body it is fixed on.
     pub body: usize,
+    /// For a point that moves in its body, its index in the line's elements.
+    pub moving: Option<u32>,
+}
+
+impl Anchor {
+    /// The anchor of the line point `p`, element `index` of its line, at pose `q`.
+    #[inline]
+    pub fn of(p: &LinePoint, index: usize, q: &[f64], frames: &[Frame]) -> Anchor {
+        Anchor { x: frames[p.body].to_parent(&p.at(q)), body: p.body, moving: p.moving.as_ref().map(|_| index as u32) }
+    }
 }
 
 /// A piece of a line at one pose, in the root frame.
@@ -86,11 +103,11 @@ pub fn place_obstacles(model: &Model, frames: &[Frame]) -> Vec<ObstacleSet> {
 pub fn visit_pieces(line: &Line, q: &[f64], frames: &[Frame], placed: &[ObstacleSet], mut f: impl FnMut(LinePiece)) {
     let mut last: Option<Anchor> = None;
     let mut pending: Option<usize> = None;
-    for e in &line.elements {
+    for (k, e) in line.elements.iter().enumerate() {
         match e {
             LineElement::Obstacle(o) => pending = Some(*o),
             LineElement::Point(p) if p.active(q) => {
-                let here = Anchor { x: frames[p.body].to_parent(&p.point), body: p.body };
+                let here = Anchor::of(p, k, q, frames);
                 if let Some(prev) = last {
                     f(match pending.take() {
                         Some(obstacle) => LinePiece::Wrap { obstacle, placed: placed[obstacle], p: prev, s: here },
@@ -123,6 +140,8 @@ pub fn bounding_points_in_obstacle_frames(
                     ObstacleSet::CappedCylinder(o) => (*o.frame(), *o.frame()),
                     ObstacleSet::DoubleCylinder(o) => (*o.u.frame(), *o.v.frame()),
                     ObstacleSet::Ellipsoid(o) => (*o.frame(), *o.frame()),
+                    ObstacleSet::WrapSphere(o) => (*o.sphere.frame(), *o.sphere.frame()),
+                    ObstacleSet::WrapCylinder(o) => (*o.frame(), *o.frame()),
                 };
                 Some((obstacle, fp.to_local(&p.x), fs.to_local(&s.x)))
             }

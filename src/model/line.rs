@@ -3,24 +3,41 @@
 
 use nalgebra::Vector3;
 
-use super::{Model, Muscle, PathElement};
+use super::{Attachment, Model, MovingPoint, Muscle, PathElement, PathWrap};
 use crate::numeric::polynomial;
 
-/// A point of a line, fixed on a body; `condition` makes it a conditional via point.
+/// A point of a line, fixed on a body; `condition` makes it a conditional via point, `moving`
+/// a point that moves in its body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinePoint {
     /// The body it is fixed on.
     pub body: usize,
-    /// The point in the body's frame.
+    /// The point in the body's frame (for a moving point, its place at the default pose).
     pub point: Vector3<f64>,
     /// `(coordinate, min, max)`, radians: on the path only while the coordinate lies in range.
     pub condition: Option<(usize, f64, f64)>,
+    /// How it moves in its body, for a moving point.
+    pub moving: Option<Box<MovingPoint>>,
 }
 
 impl LinePoint {
+    /// A point fixed on `body`.
+    pub fn fixed(body: usize, point: Vector3<f64>) -> LinePoint {
+        LinePoint { body, point, condition: None, moving: None }
+    }
+
     /// Whether the point is on the path at pose `q`.
     pub fn active(&self, q: &[f64]) -> bool {
         self.condition.is_none_or(|(c, min, max)| q[c] >= min && q[c] <= max)
+    }
+
+    /// The point in its body's frame at pose `q`.
+    #[inline]
+    pub fn at(&self, q: &[f64]) -> Vector3<f64> {
+        match &self.moving {
+            None => self.point,
+            Some(m) => m.at(q),
+        }
     }
 }
 
@@ -47,6 +64,9 @@ pub struct Line {
     pub t_insertion: f64,
     /// Origin, path elements, insertion.
     pub elements: Vec<LineElement>,
+    /// OpenSim's wraps ([`PathWrap`]), their ranges as indices into `elements` (all points
+    /// where a line has these).
+    pub wraps: Vec<PathWrap>,
 }
 
 impl Line {
@@ -55,26 +75,39 @@ impl Line {
     pub fn new(muscle_index: usize, muscle: &Muscle, k: usize) -> Line {
         let t_origin = (k as f64 + 0.5) / muscle.lines as f64;
         let t_insertion = polynomial(&muscle.t_map, t_origin);
-        let point = |body, point| LineElement::Point(LinePoint { body, point, condition: None });
-        let mut elements = vec![point(muscle.origin.body(), muscle.origin.at(t_origin))];
+        let end = |a: &Attachment, t: f64| {
+            let moving = match a {
+                Attachment::Moving { moving, .. } => Some(moving.clone()),
+                _ => None,
+            };
+            LineElement::Point(LinePoint { body: a.body(), point: a.at(t), condition: None, moving })
+        };
+        let mut elements = vec![end(&muscle.origin, t_origin)];
         for e in &muscle.path {
             elements.push(match e {
-                PathElement::Via { body, point, condition } => {
-                    LineElement::Point(LinePoint { body: *body, point: *point, condition: *condition })
-                }
+                PathElement::Via { body, point, condition, moving } => LineElement::Point(LinePoint {
+                    body: *body,
+                    point: *point,
+                    condition: *condition,
+                    moving: moving.clone(),
+                }),
                 PathElement::Obstacle(o) => LineElement::Obstacle(*o),
             });
         }
-        elements.push(point(muscle.insertion.body(), muscle.insertion.at(t_insertion)));
-        Line { muscle: muscle_index, index_in_muscle: k, t_origin, t_insertion, elements }
+        elements.push(end(&muscle.insertion, t_insertion));
+        let wraps = muscle.wraps.clone();
+        Line { muscle: muscle_index, index_in_muscle: k, t_origin, t_insertion, elements, wraps }
     }
 
-    /// The obstacles the line wraps, in order.
+    /// The obstacles the line wraps, in order (its OpenSim wraps last, in theirs).
     pub fn obstacles(&self) -> impl Iterator<Item = usize> + '_ {
-        self.elements.iter().filter_map(|e| match e {
-            LineElement::Obstacle(o) => Some(*o),
-            LineElement::Point(_) => None,
-        })
+        self.elements
+            .iter()
+            .filter_map(|e| match e {
+                LineElement::Obstacle(o) => Some(*o),
+                LineElement::Point(_) => None,
+            })
+            .chain(self.wraps.iter().map(|w| w.obstacle))
     }
 
     /// The line's obstacle set as `lines.csv` names it: `none`, the kind of its one obstacle,

@@ -4,12 +4,20 @@
 //!
 //! All angles inside a [`Model`] are radians; lengths are in the model's [`Units`].
 
+mod coordinate;
 pub mod file;
+pub mod function;
+mod joint;
 pub mod line;
+mod muscle;
+mod obstacle;
+pub mod osim;
 
-use nalgebra::{Matrix3, Unit, Vector3};
-
-use crate::frame::Frame;
+pub use coordinate::{Coordinate, CoordinateKind, Coupler, GridAxis};
+pub use function::Function;
+pub use joint::{Axis, Joint, SpatialJoint, TransformAxis};
+pub use muscle::{Attachment, LiftOff, MovingAxis, MovingPoint, Muscle, PathElement, PathWrap};
+pub use obstacle::{Obstacle, ObstacleShape};
 
 pub use crate::numeric::polynomial;
 pub use line::{Line, LineElement, LinePoint};
@@ -59,6 +67,8 @@ pub struct Model {
     pub muscles: Vec<Muscle>,
     /// The default sweep of `musclewrap sweep`: one axis per swept coordinate.
     pub sweep: Vec<GridAxis>,
+    /// Coordinates that follow others (OpenSim's CoordinateCouplerConstraint).
+    pub couplers: Vec<Coupler>,
 }
 
 /// A rigid body.
@@ -72,321 +82,36 @@ pub struct Body {
     pub joint: Joint,
 }
 
-/// One rotation axis of an Euler sequence, in the joint frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Axis {
-    /// The joint frame's x axis.
-    X,
-    /// The joint frame's y axis.
-    Y,
-    /// The joint frame's z axis.
-    Z,
-}
-
-impl Axis {
-    /// The unit vector of the axis in the joint frame.
-    pub fn unit(self) -> Unit<Vector3<f64>> {
-        match self {
-            Axis::X => Vector3::x_axis(),
-            Axis::Y => Vector3::y_axis(),
-            Axis::Z => Vector3::z_axis(),
-        }
-    }
-}
-
-/// A joint: a point fixed in the child at `x_child` lies in the parent at
-/// `centre + R(q)·(x_child − child_centre)`.
-#[derive(Clone, Debug)]
-pub enum Joint {
-    /// The root body: fixed in the world.
-    Root,
-    /// No motion.
-    Fixed {
-        /// The joint centre in the parent's frame.
-        centre: Vector3<f64>,
-        /// The same point in the child's frame.
-        child_centre: Vector3<f64>,
-    },
-    /// Rotation about one axis.
-    Hinge {
-        /// The joint centre in the parent's frame.
-        centre: Vector3<f64>,
-        /// The same point in the child's frame.
-        child_centre: Vector3<f64>,
-        /// The axis in the parent's frame (right-handed rotation by q).
-        axis: Unit<Vector3<f64>>,
-        /// Index of its coordinate in [`Model::coordinates`].
-        coordinate: usize,
-    },
-    /// Three rotations about the axes of a joint frame, in an Euler sequence.
-    Ball {
-        /// The joint centre in the parent's frame.
-        centre: Vector3<f64>,
-        /// The same point in the child's frame.
-        child_centre: Vector3<f64>,
-        /// The joint frame's axes (columns) in the parent's frame.
-        axes: Matrix3<f64>,
-        /// The rotation axes, first to last.
-        sequence: [Axis; 3],
-        /// Rotations about fixed axes instead of moved ones.
-        extrinsic: bool,
-        /// Indices of its three coordinates in [`Model::coordinates`].
-        coordinates: [usize; 3],
-    },
-}
-
-/// A named joint coordinate (radians inside the model).
-#[derive(Clone, Debug)]
-pub struct Coordinate {
-    /// Unique name.
-    pub name: String,
-    /// Its value when nothing else is said.
-    pub default: f64,
-    /// Lower end of its range.
-    pub min: f64,
-    /// Upper end of its range.
-    pub max: f64,
-    /// The body whose joint it drives.
-    pub body: usize,
-}
-
-/// An obstacle's geometry, with frames in the frame of the body each part is fixed on.
-#[derive(Clone, Debug)]
-pub enum ObstacleShape {
-    /// Appendix C of Garner & Pandy.
-    Sphere {
-        /// Radius (> 0).
-        radius: f64,
-        /// Frame: origin at the centre.
-        frame: Frame,
-    },
-    /// Appendix D.
-    Cylinder {
-        /// Signed radius.
-        radius: f64,
-        /// Frame: z along the axis.
-        frame: Frame,
-    },
-    /// Appendix E: two cylinders, each on its own body.
-    DoubleCylinder {
-        /// Body of cylinder U.
-        u_body: usize,
-        /// Signed radius of U.
-        u_radius: f64,
-        /// Frame of U in its body.
-        u_frame: Frame,
-        /// Body of cylinder V.
-        v_body: usize,
-        /// Signed radius of V.
-        v_radius: f64,
-        /// Frame of V in its body.
-        v_frame: Frame,
-    },
-    /// Appendix F.
-    CappedCylinder {
-        /// Signed radius of both sections.
-        radius: f64,
-        /// Frame: origin at the sphere's centre, +z towards the sphere.
-        frame: Frame,
-    },
-    /// An ellipsoid with semi-axes along its frame's axes (wrapped by geodesic shooting).
-    Ellipsoid {
-        /// Semi-axes along x, y, z.
-        radii: Vector3<f64>,
-        /// Frame: origin at the centre.
-        frame: Frame,
-    },
-}
-
-/// An obstacle fixed on a body.
-#[derive(Clone, Debug)]
-pub struct Obstacle {
-    /// Unique name.
-    pub name: String,
-    /// The body it is fixed on (for the double cylinder: the body of U).
-    pub body: usize,
-    /// Its geometry.
-    pub shape: ObstacleShape,
-}
-
-impl Obstacle {
-    /// The name used in files: `sphere`, `cylinder`, `double_cylinder`, `capped_cylinder`, `ellipsoid`.
-    pub fn kind(&self) -> &'static str {
-        match self.shape {
-            ObstacleShape::Sphere { .. } => "sphere",
-            ObstacleShape::Cylinder { .. } => "cylinder",
-            ObstacleShape::DoubleCylinder { .. } => "double_cylinder",
-            ObstacleShape::CappedCylinder { .. } => "capped_cylinder",
-            ObstacleShape::Ellipsoid { .. } => "ellipsoid",
-        }
-    }
-}
-
-/// Where a muscle attaches to a bone.
-#[derive(Clone, Debug)]
-pub enum Attachment {
-    /// One point.
-    Point {
-        /// The body.
-        body: usize,
-        /// The point in the body's frame.
-        point: Vector3<f64>,
-    },
-    /// A plane attachment: every line starts at its centroid.
-    Plane {
-        /// The body.
-        body: usize,
-        /// Centroid in the body's frame.
-        centroid: Vector3<f64>,
-        /// Unit normal (kept for reports and fits).
-        normal: Vector3<f64>,
-    },
-    /// A line x(t), y(t), z(t), polynomial in t ∈ [0, 1], constant term first (van der Helm,
-    /// Appendix E, Example 2).
-    Line {
-        /// The body.
-        body: usize,
-        /// Coefficients of x(t), y(t), z(t).
-        coefficients: [Vec<f64>; 3],
-    },
-}
-
-impl Attachment {
-    /// The body the attachment is on.
-    pub fn body(&self) -> usize {
-        match self {
-            Attachment::Point { body, .. } | Attachment::Plane { body, .. } | Attachment::Line { body, .. } => *body,
-        }
-    }
-
-    /// The attachment point at parameter `t` (ignored for points and planes), in the body's frame.
-    pub fn at(&self, t: f64) -> Vector3<f64> {
-        match self {
-            Attachment::Point { point, .. } => *point,
-            Attachment::Plane { centroid, .. } => *centroid,
-            Attachment::Line { coefficients, .. } => Vector3::new(
-                polynomial(&coefficients[0], t),
-                polynomial(&coefficients[1], t),
-                polynomial(&coefficients[2], t),
-            ),
-        }
-    }
-}
-
-/// One element of a muscle's path between its origin and insertion.
-#[derive(Clone, Debug)]
-pub enum PathElement {
-    /// A via point fixed on a body; with a condition, on the path only while the coordinate lies
-    /// in [min, max] (radians).
-    Via {
-        /// The body.
-        body: usize,
-        /// The point in the body's frame.
-        point: Vector3<f64>,
-        /// `(coordinate, min, max)` for a conditional via point.
-        condition: Option<(usize, f64, f64)>,
-    },
-    /// An obstacle set, wrapped between the points before and after it.
-    Obstacle(usize),
-}
-
-/// A muscle spread over one or more lines.
-#[derive(Clone, Debug)]
-pub struct Muscle {
-    /// Unique name.
-    pub name: String,
-    /// Origin.
-    pub origin: Attachment,
-    /// Insertion.
-    pub insertion: Attachment,
-    /// Number of lines.
-    pub lines: usize,
-    /// Polynomial map from t at the origin to t at the insertion, constant first.
-    pub t_map: Vec<f64>,
-    /// Path between origin and insertion.
-    pub path: Vec<PathElement>,
-    /// A note carried to the outputs.
-    pub flag: Option<String>,
-    /// Attachment points moved off an obstacle's surface ([`LiftOff`]).
-    pub lift_off: Option<LiftOff>,
-}
-
-/// Bounding-fixed points lifted off a bone, as Garner & Pandy place them: each line's origin and
-/// insertion point on the obstacle's body that lies inside the obstacle or closer than
-/// `clearance` to its surface is moved out along the surface normal through its nearest surface
-/// point, to `clearance` outside. The obstacle is an ellipsoid on the same body, so the move is
-/// made once, when the lines are built.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LiftOff {
-    /// Index into [`Model::obstacles`] (an ellipsoid).
-    pub obstacle: usize,
-    /// Distance outside the surface, in the model's unit.
-    pub clearance: f64,
-}
-
-/// One axis of a grid sweep: a coordinate and its evenly spaced values, each computed when it
-/// is asked for, so that a grid of 10^8 poses holds no list of them.
-#[derive(Clone, Debug)]
-pub struct GridAxis {
-    /// Index into [`Model::coordinates`].
-    pub coordinate: usize,
-    /// Value k is start + span·k / divisor, in degrees.
-    start: f64,
-    span: f64,
-    divisor: f64,
-    count: usize,
-}
-
-impl GridAxis {
-    /// `count` values from `start` in steps of `step` (degrees; a negative step goes down).
-    pub fn stepped(coordinate: usize, start: f64, step: f64, count: usize) -> GridAxis {
-        GridAxis { coordinate, start, span: step, divisor: 1.0, count }
-    }
-
-    /// `count` values from `start` to `stop`, both included (degrees); `start` alone when
-    /// `count` is 1.
-    pub fn spanning(coordinate: usize, start: f64, stop: f64, count: usize) -> GridAxis {
-        // One value: start itself (start + (−0.0) is start, −0.0 included).
-        let (span, divisor) = if count > 1 { (stop - start, (count - 1) as f64) } else { (-0.0, 1.0) };
-        GridAxis { coordinate, start, span, divisor, count }
-    }
-
-    /// Number of values.
-    pub fn len(&self) -> usize {
-        self.count
-    }
-
-    /// Whether it has no value.
-    pub fn is_empty(&self) -> bool {
-        self.count == 0
-    }
-
-    /// Value `k` (radians).
-    pub fn value(&self, k: usize) -> f64 {
-        (self.start + self.span * k as f64 / self.divisor).to_radians()
-    }
-
-    /// Every value in order (radians).
-    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
-        (0..self.count).map(|k| self.value(k))
-    }
-
-    /// The smallest and largest value (radians); the values are monotonic.
-    pub fn range(&self) -> (f64, f64) {
-        let (a, b) = (self.value(0), self.value(self.count.saturating_sub(1)));
-        (a.min(b), a.max(b))
-    }
-}
-
 impl Model {
     /// Index of a coordinate by name.
     pub fn coordinate(&self, name: &str) -> Option<usize> {
         self.coordinates.iter().position(|c| c.name == name)
     }
 
-    /// Every coordinate at its default.
+    /// Every coordinate at its default (the couplers' dependent coordinates following theirs).
     pub fn default_pose(&self) -> Vec<f64> {
-        self.coordinates.iter().map(|c| c.default).collect()
+        let mut q: Vec<f64> = self.coordinates.iter().map(|c| c.default).collect();
+        self.complete(&mut q);
+        q
+    }
+
+    /// Makes a pose what the model allows: a locked coordinate at its default, a coupler's
+    /// dependent coordinate at its function of the other (OpenSim ignores a value set on a
+    /// locked coordinate, and its couplers hold the dependent ones).
+    pub fn complete(&self, q: &mut [f64]) {
+        for (v, c) in q.iter_mut().zip(&self.coordinates) {
+            if c.locked {
+                *v = c.default;
+            }
+        }
+        for k in &self.couplers {
+            q[k.dependent] = k.function.value(q[k.independent]);
+        }
+    }
+
+    /// Whether any pose needs [`Model::complete`].
+    pub fn constrains_poses(&self) -> bool {
+        !self.couplers.is_empty() || self.coordinates.iter().any(|c| c.locked)
     }
 
     /// Every line of every muscle, muscle by muscle.

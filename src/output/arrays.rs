@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use super::degrees;
 use super::npy::NpyWriter;
 use crate::error::Result;
 use crate::evaluate::Chunk;
+use crate::model::Coordinate;
 
 /// The five arrays of a sweep, each written under a temporary name until [`Arrays::finish`].
 pub struct Arrays {
@@ -17,12 +17,20 @@ pub struct Arrays {
     status: NpyWriter,
     flags: NpyWriter,
     poses: NpyWriter,
+    /// The model's coordinates, whose values the poses are written in the files' units of.
+    coordinates: Vec<Coordinate>,
 }
 
 impl Arrays {
-    /// Starts the arrays in `out` for `n_lines` lines, `n_moments` moment coordinates and
-    /// `n_coordinates` coordinates a pose; lengths and moment arms in float32 when `single`.
-    pub fn create(out: &Path, n_lines: usize, n_moments: usize, n_coordinates: usize, single: bool) -> Result<Arrays> {
+    /// Starts the arrays in `out` for `n_lines` lines, `n_moments` moment coordinates and the
+    /// model's `coordinates` a pose; lengths and moment arms in float32 when `single`.
+    pub fn create(
+        out: &Path,
+        n_lines: usize,
+        n_moments: usize,
+        coordinates: &[Coordinate],
+        single: bool,
+    ) -> Result<Arrays> {
         let float = |name: &str, shape: &[usize]| match single {
             true => NpyWriter::create::<f32>(&out.join(name), shape),
             false => NpyWriter::create::<f64>(&out.join(name), shape),
@@ -33,11 +41,12 @@ impl Arrays {
             moment_arms: float("moment_arms.npy", &[n_lines, n_moments])?,
             status: NpyWriter::create::<u8>(&out.join("status.npy"), &[n_lines])?,
             flags: NpyWriter::create::<u8>(&out.join("flags.npy"), &[n_lines])?,
-            poses: NpyWriter::create::<f64>(&out.join("poses.npy"), &[n_coordinates])?,
+            poses: NpyWriter::create::<f64>(&out.join("poses.npy"), &[coordinates.len()])?,
+            coordinates: coordinates.to_vec(),
         })
     }
 
-    /// Appends a chunk's results and its poses (degrees).
+    /// Appends a chunk's results and its poses (degrees for an angle).
     pub fn write(&mut self, chunk: &Chunk<'_>) -> Result<()> {
         let b = &chunk.batch;
         if self.single {
@@ -50,7 +59,10 @@ impl Arrays {
         }
         self.status.write(&b.status, b.n_poses)?;
         self.flags.write(&b.flags, b.n_poses)?;
-        self.poses.write(&chunk.poses.iter().map(|&v| degrees(v)).collect::<Vec<f64>>(), b.n_poses)
+        let n = self.coordinates.len().max(1);
+        let poses: Vec<f64> =
+            chunk.poses.iter().enumerate().map(|(i, &v)| self.coordinates[i % n].to_file(v)).collect();
+        self.poses.write(&poses, b.n_poses)
     }
 
     /// Moves every array into place; returns the files.

@@ -2,7 +2,6 @@
 //! with the f64 reference, and their length and status errors against the stated tolerance
 //! (README.md, "sweep": `--check`).
 
-use super::degrees;
 use crate::codes::Status;
 use crate::evaluate::{evaluate_line, Chunk};
 use crate::kinematics::body_frames;
@@ -103,7 +102,7 @@ impl Check {
             // says.
             if !s.length.is_finite() {
                 stats.failures += 1;
-                example(&mut stats, s, format!("length {}", s.length));
+                example(&mut stats, model, s, format!("length {}", s.length));
                 continue;
             }
             let r = evaluate_line(model, line, &s.pose, &body_frames(model, &s.pose));
@@ -121,7 +120,7 @@ impl Check {
                     stats.near_threshold += 1;
                 } else {
                     stats.failures += 1;
-                    example(&mut stats, s, format!("status {} vs reference {code}", s.status));
+                    example(&mut stats, model, s, format!("status {} vs reference {code}", s.status));
                 }
                 continue;
             }
@@ -129,7 +128,7 @@ impl Check {
             errors.push(e);
             if e > length_tolerance(r.length, scale) {
                 stats.failures += 1;
-                example(&mut stats, s, format!("length {} vs reference {}", s.length, r.length));
+                example(&mut stats, model, s, format!("length {} vs reference {}", s.length, r.length));
             }
         }
         errors.sort_by(f64::total_cmp);
@@ -140,10 +139,10 @@ impl Check {
 }
 
 /// Keeps the first few failures of the check, each with its line and pose.
-fn example(stats: &mut CheckStats, s: &Sample, what: String) {
+fn example(stats: &mut CheckStats, model: &Model, s: &Sample, what: String) {
     if stats.examples.len() < 5 {
-        let pose: Vec<f64> = s.pose.iter().map(|&v| degrees(v)).collect();
-        stats.examples.push(format!("line {} at pose {pose:?} deg: {what}", s.line));
+        let pose: Vec<f64> = s.pose.iter().zip(&model.coordinates).map(|(&v, c)| c.to_file(v)).collect();
+        stats.examples.push(format!("line {} at pose {pose:?} (degrees for angles): {what}", s.line));
     }
 }
 

@@ -4,12 +4,11 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::degrees;
 use super::files::Partial;
 use crate::codes::Status;
 use crate::error::Result;
 use crate::evaluate::Chunk;
-use crate::model::{Line, Model};
+use crate::model::{Coordinate, Line, Model};
 
 /// A CSV field: quoted when it holds a comma, a quote or a line end.
 pub fn field(s: &str) -> String {
@@ -37,13 +36,15 @@ pub fn lines_csv(model: &Model, lines: &[Line]) -> String {
     csv
 }
 
-/// `results.csv`, written as the chunks come: pose, every coordinate (degrees), muscle, line,
+/// `results.csv`, written as the chunks come: pose, every coordinate (degrees for an angle), muscle, line,
 /// length, status, flags and one `moment_arm_<coordinate>` column per moment coordinate.
 pub struct ResultsCsv {
     file: Partial,
     writer: std::io::BufWriter<std::fs::File>,
     /// Each line's muscle, as written.
     muscles: Vec<String>,
+    /// The model's coordinates, whose values the rows give in the files' units.
+    coordinates: Vec<Coordinate>,
 }
 
 impl ResultsCsv {
@@ -62,7 +63,7 @@ impl ResultsCsv {
         }
         writeln!(writer, "{header}").map_err(|source| file.error(source))?;
         let muscles = lines.iter().map(|l| field(&model.muscles[l.muscle].name)).collect();
-        Ok(ResultsCsv { file, writer, muscles })
+        Ok(ResultsCsv { file, writer, muscles, coordinates: model.coordinates.clone() })
     }
 
     /// Appends a chunk's rows.
@@ -72,7 +73,7 @@ impl ResultsCsv {
         let n_c = chunk.poses.len() / b.n_poses.max(1);
         for k in 0..b.n_poses {
             let q = &chunk.poses[k * n_c..(k + 1) * n_c];
-            let coords: String = q.iter().map(|&v| format!(",{}", degrees(v))).collect();
+            let coords: String = q.iter().zip(&self.coordinates).map(|(&v, c)| format!(",{}", c.to_file(v))).collect();
             for (l, muscle) in self.muscles.iter().enumerate() {
                 let i = k * n_lines + l;
                 let arms: String = b.moment_arms[i * n_m..(i + 1) * n_m].iter().map(|a| format!(",{a}")).collect();

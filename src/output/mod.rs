@@ -12,8 +12,3 @@ pub mod jsonl;
 pub mod npy;
 pub mod plot;
 pub mod summary;
-
-/// Radians to degrees, rounded to 1e-9 degree so that a grid's 120 comes back as 120.
-pub fn degrees(v: f64) -> f64 {
-    (v.to_degrees() * 1e9).round() / 1e9
-}

@@ -8,10 +8,9 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::degrees;
 use crate::error::{Error, Result};
 use crate::evaluate::Batch;
-use crate::model::{Line, Model};
+use crate::model::{Coordinate, Line, Model};
 
 /// Per-muscle curves of a 1-D sweep, for the plots.
 pub struct Curves {
@@ -19,6 +18,8 @@ pub struct Curves {
     pub coordinate: String,
     /// Its index in the model.
     swept: usize,
+    /// The coordinate itself, whose values the x axis gives in the files' unit.
+    swept_coordinate: Coordinate,
     /// Its values, degrees.
     pub x: Vec<f64>,
     /// Length per (pose, line).
@@ -41,6 +42,7 @@ impl Curves {
         Curves {
             coordinate: model.coordinates[swept].name.clone(),
             swept,
+            swept_coordinate: model.coordinates[swept].clone(),
             x: Vec::new(),
             lengths: Vec::new(),
             arms: Vec::new(),
@@ -56,7 +58,7 @@ impl Curves {
         let (n_lines, n_m) = (batch.n_lines, batch.n_moments);
         let n_c = poses.len() / batch.n_poses.max(1);
         for k in 0..batch.n_poses {
-            self.x.push(degrees(poses[k * n_c + self.swept]));
+            self.x.push(self.swept_coordinate.to_file(poses[k * n_c + self.swept]));
         }
         self.lengths.extend_from_slice(&batch.lengths);
         self.status.extend_from_slice(&batch.status);
@@ -85,6 +87,7 @@ struct Series {
     name: String,
     units: String,
     coordinate: String,
+    x_unit: &'static str,
     x: Vec<f64>,
     /// (min, mean, max) length and moment arm per pose.
     length: Vec<(f64, f64, f64)>,
@@ -131,6 +134,7 @@ fn series(model: &Model, lines: &[Line], c: &Curves, muscle: usize) -> Series {
         name: model.muscles[muscle].name.clone(),
         units: model.units.as_str().to_string(),
         coordinate: c.coordinate.clone(),
+        x_unit: c.swept_coordinate.file_unit(model.units),
         x: c.x.clone(),
         length,
         arm,
@@ -170,7 +174,7 @@ fn panel<DB: DrawingBackend>(
         .build_cartesian_2d(xr.clone(), yr.clone())?;
     chart
         .configure_mesh()
-        .x_desc(format!("{} (deg)", s.coordinate))
+        .x_desc(format!("{} ({})", s.coordinate, s.x_unit))
         .y_desc(y_label)
         .label_style(("sans-serif", 14))
         .draw()?;

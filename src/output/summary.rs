@@ -75,11 +75,13 @@ impl SweepSummary<'_> {
         let grid = self.grid.map(|axes| {
             axes.iter()
                 .map(|a| {
+                    let c = &model.coordinates[a.coordinate];
                     json!({
-                        "coordinate": model.coordinates[a.coordinate].name,
+                        "coordinate": c.name,
+                        "unit": c.file_unit(model.units),
                         "count": a.len(),
-                        "start_deg": a.value(0).to_degrees(),
-                        "stop_deg": a.value(a.len().saturating_sub(1)).to_degrees(),
+                        "start": c.to_file(a.value(0)),
+                        "stop": c.to_file(a.value(a.len().saturating_sub(1))),
                     })
                 })
                 .collect::<Vec<_>>()
@@ -89,7 +91,7 @@ impl SweepSummary<'_> {
             "model_source": self.model_source,
             "units": model.units.as_str(),
             "moment_arm_units": format!("{} per radian", model.units.as_str()),
-            "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "default_deg": c.default.to_degrees(), "min_deg": c.min.to_degrees(), "max_deg": c.max.to_degrees()})).collect::<Vec<_>>(),
+            "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "unit": c.file_unit(model.units), "default": c.to_file(c.default), "min": c.to_file(c.min), "max": c.to_file(c.max)})).collect::<Vec<_>>(),
             "swept": self.swept.iter().map(|&c| model.coordinates[c].name.clone()).collect::<Vec<_>>(),
             "grid": grid,
             "counts": {"poses": self.poses, "lines": lines.len(), "muscles": model.muscles.len(), "evaluations": evaluations},

@@ -10,6 +10,7 @@ pub mod capped_cylinder;
 pub mod cylinder;
 pub mod double_cylinder;
 pub mod ellipsoid;
+pub mod opensim;
 pub mod sphere;
 pub mod tangency;
 
@@ -18,6 +19,7 @@ use nalgebra::Vector3;
 pub use crate::codes::Status;
 use crate::error::{Error, Result};
 use crate::frame::{check_finite, Frame};
+pub use opensim::{Engaged, Quadrant};
 
 /// The most via points a path can have (P, Q, G, H, T, S of the double cylinder).
 pub const MAX_POINTS: usize = 6;
@@ -313,8 +315,54 @@ impl Ellipsoid {
     }
 }
 
-/// One of Garner & Pandy's four obstacle sets, or van der Helm's ellipsoid, placed in a parent
-/// frame.
+/// OpenSim's WrapSphere with a quadrant ([`opensim`]; with `all` it is Appendix C's sphere).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrapSphere {
+    /// The sphere.
+    pub sphere: Sphere,
+    /// The side it wraps on.
+    pub quadrant: Quadrant,
+}
+
+/// OpenSim's WrapCylinder ([`opensim`]): radius > 0, axis along its frame's z, `length` long,
+/// centred on the frame's origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrapCylinder {
+    radius: f64,
+    length: f64,
+    quadrant: Quadrant,
+    frame: Frame,
+}
+
+impl WrapCylinder {
+    /// A wrap cylinder; `field` names it in errors.
+    pub fn new(field: &str, radius: f64, length: f64, quadrant: Quadrant, frame: Frame) -> Result<WrapCylinder> {
+        check_radius(&format!("{field}.radius"), radius, false)?;
+        if !(length.is_finite() && length > 0.0) {
+            return Err(Error::invalid(format!("{field}.length"), length, "a cylinder's length must be positive"));
+        }
+        Ok(WrapCylinder { radius, length, quadrant, frame })
+    }
+    /// Radius (> 0).
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// Length along the axis.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+    /// The side it wraps on.
+    pub fn quadrant(&self) -> Quadrant {
+        self.quadrant
+    }
+    /// Frame: origin at the middle of the axis, z along it.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+}
+
+/// One of Garner & Pandy's four obstacle sets, van der Helm's ellipsoid, or one of OpenSim's
+/// classic wrap objects, placed in a parent frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ObstacleSet {
     /// Appendix C.
@@ -327,6 +375,10 @@ pub enum ObstacleSet {
     CappedCylinder(CappedCylinder),
     /// van der Helm's thorax: geodesic shooting, no closed form.
     Ellipsoid(Ellipsoid),
+    /// OpenSim's WrapSphere with a quadrant.
+    WrapSphere(WrapSphere),
+    /// OpenSim's WrapCylinder.
+    WrapCylinder(WrapCylinder),
 }
 
 impl ObstacleSet {
@@ -339,6 +391,8 @@ impl ObstacleSet {
             ObstacleSet::DoubleCylinder(_) => "double_cylinder",
             ObstacleSet::CappedCylinder(_) => "capped_cylinder",
             ObstacleSet::Ellipsoid(_) => "ellipsoid",
+            ObstacleSet::WrapSphere(_) => "wrap_sphere",
+            ObstacleSet::WrapCylinder(_) => "wrap_cylinder",
         }
     }
 
@@ -371,6 +425,34 @@ impl ObstacleSet {
             ObstacleSet::Ellipsoid(o) => {
                 let f = &o.frame;
                 ellipsoid::wrap_ellipsoid(o.radii, f.to_local(p), f.to_local(s)).map_points(|x| f.to_parent(x))
+            }
+            ObstacleSet::WrapSphere(_) | ObstacleSet::WrapCylinder(_) => self.engage(p, s).path,
+        }
+    }
+
+    /// The path from `p` to `s` and whether OpenSim would count it mandatory, as a path that
+    /// offers an object several segments ranks them ([`opensim`]): OpenSim's WrapCylinder and
+    /// WrapEllipsoid call a wrap of a segment that cuts them mandatory, its WrapSphere does
+    /// with a quadrant only. The obstacle sets of Garner & Pandy and the ellipsoid stand in for
+    /// OpenSim's objects of the same rules (a sphere for a WrapSphere of `all`, the ellipsoid
+    /// for a WrapEllipsoid of `all`), and rank as they would.
+    pub fn engage(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> Engaged {
+        let local = |f: &Frame, e: Engaged| Engaged { path: e.path.map_points(|x| f.to_parent(x)), ..e };
+        match self {
+            ObstacleSet::WrapSphere(o) => {
+                let f = &o.sphere.frame;
+                local(f, opensim::wrap_opensim_sphere(o.sphere.radius, o.quadrant, f.to_local(p), f.to_local(s)))
+            }
+            ObstacleSet::WrapCylinder(o) => {
+                let f = &o.frame;
+                let e =
+                    opensim::wrap_opensim_cylinder(o.radius, o.length / 2.0, o.quadrant, f.to_local(p), f.to_local(s));
+                local(f, e)
+            }
+            other => {
+                let path = other.wrap_finite(p, s);
+                let mandatory = matches!(other, ObstacleSet::Ellipsoid(_)) && path.status == Status::Wrapped;
+                Engaged { path, mandatory }
             }
         }
     }

@@ -14,7 +14,10 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::tangency::{arc_length, is_inside, tangent_from_start, tangent_length, tangent_to_end, wrap_angle};
+use super::tangency::{
+    arc_length, is_inside, segment_distance_to_origin, swept_angle, tangent_from_start, tangent_length, tangent_to_end,
+    wrap_angle,
+};
 use super::{in_own_scale, Status, WrapResult};
 
 /// Below this value of |OP × OS| / (|OP|·|OS|), i.e. about 1e-14 rad from collinear, the plane
@@ -29,6 +32,19 @@ pub fn wrap_sphere(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult 
 
 /// [`wrap_sphere`] in whatever scale `radius` gives.
 fn sphere_path(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
+    great_circle_path(radius, p, s, false)
+}
+
+/// The path from `p` to `s` over the sphere the long way round: in the same plane as the
+/// shortest path, round the other side of the centre (OpenSim's WrapSphere takes it where a
+/// `quadrant` rules the short side out). Straight where the segment PS misses the ball.
+pub fn wrap_sphere_long_way(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
+    in_own_scale(radius, &p, &s, |k, p, s| great_circle_path(radius / k, p, s, true))
+}
+
+/// The path over the great circle in the plane of O, P and S: the short way (Appendix C, with
+/// its wrapping condition) or, with `long`, the other way round wherever PS enters the ball.
+fn great_circle_path(radius: f64, p: Vector3<f64>, s: Vector3<f64>, long: bool) -> WrapResult {
     let (rho_p, rho_s) = (p.norm(), s.norm());
     if is_inside(rho_p, radius) || is_inside(rho_s, radius) {
         return WrapResult::straight(p, s, Status::Inside, true);
@@ -45,13 +61,21 @@ fn sphere_path(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     // (C.5): p and s in the plane frame (z components are zero).
     let p2 = Vector2::new(p.dot(&ex), p.dot(&ey));
     let s2 = Vector2::new(rho_s, 0.0);
-    // (C.6)-(C.7): tangency; both exist since neither point is inside.
-    let (Some(q2), Some(t2)) = (tangent_from_start(p2, radius), tangent_to_end(s2, radius)) else {
+    // (C.6)-(C.7): tangency; both exist since neither point is inside. The long way round
+    // turns the other way in the plane: the radius's sign says which (B.6, B.7).
+    let turn = if long { -radius } else { radius };
+    let (Some(q2), Some(t2)) = (tangent_from_start(p2, turn), tangent_to_end(s2, turn)) else {
         return WrapResult::straight(p, s, Status::Inside, true);
     };
-    // (C.10): wrapping condition.
-    let Some(angle) = wrap_angle(q2, t2, radius) else {
-        return WrapResult::straight(p, s, Status::Straight, false);
+    // (C.10): wrapping condition; the long way is taken where PS enters the ball, which is
+    // where the short way wraps.
+    let angle = match (wrap_angle(q2, t2, radius), long) {
+        (Some(angle), false) => angle,
+        (None, false) => return WrapResult::straight(p, s, Status::Straight, false),
+        (_, true) if !segment_enters_ball(&p, &s, radius) => {
+            return WrapResult::straight(p, s, Status::Straight, false)
+        }
+        (_, true) => swept_angle(q2, t2, turn),
     };
     // (C.9): back to the sphere frame.
     let q = ex * q2.x + ey * q2.y;
@@ -60,6 +84,12 @@ fn sphere_path(radius: f64, p: Vector3<f64>, s: Vector3<f64>) -> WrapResult {
     let ts = tangent_length(rho_s * rho_s, radius);
     // (C.11) in its stable form.
     WrapResult::wrapped(&[p, q, t, s], &[pq, arc_length(angle, radius), ts])
+}
+
+/// Whether the segment from `p` to `s` enters the ball of `radius` about the origin (beyond the
+/// on-surface tolerance): where Appendix C's shortest path wraps.
+pub fn segment_enters_ball(p: &Vector3<f64>, s: &Vector3<f64>, radius: f64) -> bool {
+    is_inside(segment_distance_to_origin::<3>(p, s), radius)
 }
 
 /// (C.3) The unit normal OP × OS of the plane of wrapping, or the frame-axis plane when O lies

@@ -280,7 +280,7 @@ pub fn fill(
                 let placed = place_obstacles(model, frames);
                 let motions = if m > 0 { coordinate_motions(model, q, frames) } else { Vec::new() };
                 for &l in which.iter().chain(&overflowed) {
-                    let r = evaluate_line_placed(&lines[l], q, frames, &placed);
+                    let r = evaluate_line_placed(model, &lines[l], q, frames, &placed);
                     (lengths[l], status[l], flags[l]) = (r.length, r.status.code(), r.flags);
                 }
                 if m > 0 {

@@ -83,6 +83,14 @@ impl FullRunner {
         if n_m > MAX_MOMENTS {
             return Err(Error::Gpu(format!("moment arms about {n_m} coordinates (the kernel takes {MAX_MOMENTS})")));
         }
+        if let Some(k) =
+            model.couplers.iter().find(|k| moment_coordinates.iter().any(|&c| c == k.dependent || c == k.independent))
+        {
+            return Err(Error::Gpu(format!(
+                "moment arms about the coupled coordinates of {} (the kernel takes each coordinate's own joint only)",
+                k.name
+            )));
+        }
         let (n_lines, n_bodies) = (plan.lines.len(), model.bodies.len());
         let binding = ctx.max_storage_binding();
         if (n_lines.max(1) as u64) * 32 > binding {
@@ -182,7 +190,7 @@ impl FullRunner {
         let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let params = buffer("params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
         let bodies = buffer("bodies", max_poses as u64 * per_pose_in, input);
-        let motions = buffer("motions", (max_poses * n_m * 32) as u64, input);
+        let motions = buffer("motions", (max_poses * n_m * std::mem::size_of::<GpuMotion>()) as u64, input);
         let (length, status, moments) = (
             buffer("lengths", evals * 4, out),
             buffer("status", evals * 4, out),
@@ -247,7 +255,8 @@ impl FullRunner {
                 if n_m > 0 {
                     let all = coordinate_motions(model, q, frames);
                     for (o, &c) in motions_out.iter_mut().zip(moments) {
-                        *o = GpuMotion { axis: vec4(&all[c].axis), centre: vec4(&all[c].centre) };
+                        let m = &all[c].own;
+                        *o = GpuMotion { axis: vec4(&m.axis), centre: vec4(&m.centre), linear: vec4(&m.linear) };
                     }
                 }
             },

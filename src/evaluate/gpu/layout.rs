@@ -113,12 +113,14 @@ pub const MAX_MOMENTS: usize = 32;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuMotion {
-    /// Unit axis, w = 0.
+    /// Axis times rate of turn, w = 0.
     pub axis: [f32; 4],
     /// A point on the axis, w = 0.
     pub centre: [f32; 4],
+    /// The velocity of `centre`, w = 0.
+    pub linear: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuMotion>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuMotion>() == 48);
 
 /// WGSL `LineDesc`: one line, resident.
 #[repr(C)]

@@ -1,12 +1,13 @@
 //! The bodies of a model file: the tree, each body's joint to its parent and the coordinates
 //! that drive it.
 
-use nalgebra::{Matrix3, Unit};
+use nalgebra::{Matrix3, Unit, Vector3};
 
-use super::raw::{RawBody, RawJoint};
+use super::raw::{RawBody, RawFunction, RawJoint, RawTransformAxis};
 use super::{v3, Builder};
 use crate::error::Result;
-use crate::model::{Axis, Body, Coordinate, Joint};
+use crate::model::function::Spline;
+use crate::model::{Axis, Body, Coordinate, CoordinateKind, Function, Joint, SpatialJoint, TransformAxis};
 
 impl Builder<'_> {
     /// The bodies, parents before children, and every coordinate in the order they declare them.
@@ -41,22 +42,38 @@ impl Builder<'_> {
                 if c.min > c.max {
                     return Err(self.err(&ctable, "min", format!("min {} is greater than max {}", c.min, c.max)));
                 }
-                if c.default < c.min || c.default > c.max {
+                if c.clamped && (c.default < c.min || c.default > c.max) {
                     return Err(self.err(
                         &ctable,
                         "default",
-                        format!("{} lies outside [{}, {}]", c.default, c.min, c.max),
+                        format!("{} lies outside [{}, {}], and the coordinate is clamped", c.default, c.min, c.max),
                     ));
                 }
                 if coordinates.iter().any(|o| o.name == c.name) {
                     return Err(self.err(&ctable, "name", "a coordinate of this name is already defined"));
                 }
+                let kind = match c.kind.as_deref() {
+                    None | Some("rotational") => CoordinateKind::Rotational,
+                    Some("translational") => CoordinateKind::Translational,
+                    Some("coupled") => CoordinateKind::Coupled,
+                    Some(other) => {
+                        return Err(self.err(
+                            &ctable,
+                            "kind",
+                            format!("\"{other}\" is not one of \"rotational\", \"translational\", \"coupled\""),
+                        ))
+                    }
+                };
+                let f = self.factor(kind);
                 coordinates.push(Coordinate {
                     name: c.name.clone(),
-                    default: c.default.to_radians(),
-                    min: c.min.to_radians(),
-                    max: c.max.to_radians(),
+                    default: c.default * f,
+                    min: c.min * f,
+                    max: c.max * f,
                     body: i,
+                    kind,
+                    clamped: c.clamped,
+                    locked: c.locked,
                 });
             }
             let n_coords = coordinates.len() - first_coordinate;
@@ -66,7 +83,7 @@ impl Builder<'_> {
                 (Some(_), None) => {
                     return Err(self.err(&table, "joint", "missing: a body with a parent needs a joint"))
                 }
-                (Some(_), Some(j)) => self.joint(&table, j, first_coordinate, n_coords)?,
+                (Some(_), Some(j)) => self.joint(&table, j, &coordinates, first_coordinate)?,
             };
             if matches!(joint, Joint::Root) && n_coords > 0 {
                 return Err(self.err(&table, "coordinates", "the root body has no joint to drive"));
@@ -76,7 +93,11 @@ impl Builder<'_> {
         Ok((bodies, coordinates))
     }
 
-    fn joint(&self, table: &str, j: &RawJoint, first: usize, n: usize) -> Result<Joint> {
+    fn joint(&self, table: &str, j: &RawJoint, coordinates: &[Coordinate], first: usize) -> Result<Joint> {
+        let n = coordinates.len() - first;
+        if j.kind == "spatial" {
+            return self.spatial_joint(table, j, coordinates, first);
+        }
         let centre = v3(j.centre.unwrap_or([0.0; 3]));
         self.finite(table, "joint.centre", centre.as_slice())?;
         let child_centre = j.child_centre.map(v3).unwrap_or(centre);
@@ -142,7 +163,112 @@ impl Builder<'_> {
                     coordinates: [first, first + 1, first + 2],
                 })
             }
-            other => Err(self.err(table, "joint.type", format!("\"{other}\" is not one of fixed, hinge, ball"))),
+            other => {
+                Err(self.err(table, "joint.type", format!("\"{other}\" is not one of fixed, hinge, ball, spatial")))
+            }
         }
+    }
+
+    /// An OpenSim joint ([`SpatialJoint`]): its two frames and six axes, each driven by one of
+    /// the body's own coordinates (or constant). Every coordinate of the body drives some axis.
+    fn spatial_joint(&self, table: &str, j: &RawJoint, coordinates: &[Coordinate], first: usize) -> Result<Joint> {
+        let own = &coordinates[first..];
+        let axes = |key: &str, raw: &Option<Vec<RawTransformAxis>>| -> Result<[TransformAxis; 3]> {
+            let field = format!("joint.{key}");
+            let raw = raw.as_deref().unwrap_or(&[]);
+            if raw.len() > 3 {
+                return Err(self.err(table, &field, format!("{} axes: a spatial joint has three", raw.len())));
+            }
+            let mut out = Vec::with_capacity(3);
+            for k in 0..3 {
+                // Axes not given turn by nothing, about the frame's x, y and z in turn.
+                let Some(a) = raw.get(k) else {
+                    let axis = [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis()][k];
+                    out.push(TransformAxis { axis, coordinate: None, function: Function::Constant(0.0) });
+                    continue;
+                };
+                let field = format!("{field}[{k}]");
+                self.finite(table, &format!("{field}.axis"), &a.axis)?;
+                let axis = v3(a.axis);
+                if axis.norm() == 0.0 {
+                    return Err(self.err(table, &format!("{field}.axis"), "[0, 0, 0]: an axis needs a direction"));
+                }
+                let coordinate = match &a.coordinate {
+                    None => None,
+                    Some(name) => Some(
+                        first
+                            + own.iter().position(|c| c.name == *name).ok_or_else(|| {
+                                self.err(
+                                    table,
+                                    &format!("{field}.coordinate"),
+                                    format!("\"{name}\" is not one of this body's coordinates"),
+                                )
+                            })?,
+                    ),
+                };
+                let function = match (&a.function, coordinate) {
+                    (Some(f), _) => self.function(table, &format!("{field}.function"), f)?,
+                    (None, Some(_)) => Function::IDENTITY,
+                    (None, None) => Function::Constant(0.0),
+                };
+                if coordinate.is_none() && !matches!(function, Function::Constant(_)) {
+                    return Err(self.err(
+                        table,
+                        &format!("{field}.function"),
+                        "an axis with no coordinate takes a constant",
+                    ));
+                }
+                out.push(TransformAxis { axis: Unit::new_normalize(axis), coordinate, function });
+            }
+            Ok(out.try_into().unwrap_or_else(|_| unreachable!("three axes")))
+        };
+        let rotations = axes("rotations", &j.rotations)?;
+        let translations = axes("translations", &j.translations)?;
+        for (k, c) in own.iter().enumerate() {
+            if !rotations.iter().chain(&translations).any(|a| a.coordinate == Some(first + k)) {
+                return Err(self.err(table, "coordinates", format!("\"{}\" drives none of the joint's axes", c.name)));
+            }
+        }
+        Ok(Joint::Spatial(Box::new(SpatialJoint {
+            parent_frame: self.frame(table, "joint.parent_frame", j.parent_frame.as_ref())?,
+            child_frame: self.frame(table, "joint.child_frame", j.child_frame.as_ref())?,
+            rotations,
+            translations,
+            coordinates: (first..coordinates.len()).collect(),
+        })))
+    }
+
+    /// A function as the file gives it, its numbers checked.
+    pub(super) fn function(&self, table: &str, field: &str, raw: &RawFunction) -> Result<Function> {
+        let f = match raw {
+            RawFunction::Constant { value } => {
+                self.finite(table, field, &[*value])?;
+                Function::Constant(*value)
+            }
+            RawFunction::Linear { slope, intercept } => {
+                self.finite(table, field, &[*slope, *intercept])?;
+                Function::Linear { slope: *slope, intercept: *intercept }
+            }
+            RawFunction::Polynomial { coefficients } => {
+                self.finite(table, field, coefficients)?;
+                Function::Polynomial(coefficients.clone())
+            }
+            RawFunction::Spline { x, y } => {
+                self.finite(table, &format!("{field}.x"), x)?;
+                self.finite(table, &format!("{field}.y"), y)?;
+                Function::Spline(Spline::new(x.clone(), y.clone()).map_err(|e| self.err(table, field, e))?)
+            }
+            RawFunction::PiecewiseLinear { x, y } => {
+                self.finite(table, &format!("{field}.x"), x)?;
+                self.finite(table, &format!("{field}.y"), y)?;
+                Function::PiecewiseLinear { x: x.clone(), y: y.clone() }
+            }
+            RawFunction::Multiplier { scale, function } => {
+                self.finite(table, field, &[*scale])?;
+                Function::Multiplier { scale: *scale, function: Box::new(self.function(table, field, function)?) }
+            }
+        };
+        f.check().map_err(|e| self.err(table, field, e))?;
+        Ok(f)
     }
 }

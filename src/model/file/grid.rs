@@ -43,6 +43,7 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
             model.coordinates.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
         )
     })?;
+    let kind = model.coordinates[coordinate].kind;
     if !g.start.is_finite() || !g.stop.is_finite() || g.start.abs().max(g.stop.abs()) > MAX_POSE_DEGREES {
         return Err(format!(
             "{}: start {} and stop {} must be finite and within ±{MAX_POSE_DEGREES:e} degrees",
@@ -63,13 +64,13 @@ pub fn grid_axis(model: &Model, g: &RawGridAxis) -> std::result::Result<GridAxis
                 ));
             }
             let dir = if span < 0.0 { -1.0 } else { 1.0 };
-            Ok(GridAxis::stepped(coordinate, g.start, dir * step, steps as usize + 1))
+            Ok(GridAxis::stepped(coordinate, g.start, dir * step, steps as usize + 1).of_kind(kind))
         }
         (None, Some(count)) => {
             if count == 0 || count > MAX_GRID_VALUES {
                 return Err(format!("{}: count {count} must lie in 1..={MAX_GRID_VALUES}", g.coordinate));
             }
-            Ok(GridAxis::spanning(coordinate, g.start, g.stop, count))
+            Ok(GridAxis::spanning(coordinate, g.start, g.stop, count).of_kind(kind))
         }
         _ => Err(format!("{}: give exactly one of step or count", g.coordinate)),
     }

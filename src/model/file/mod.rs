@@ -7,16 +7,16 @@ mod bodies;
 mod grid;
 mod muscles;
 mod obstacles;
-mod raw;
+pub(crate) mod raw;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
-use super::{Body, Coordinate, Model, Obstacle, Units};
+use super::{Body, Coordinate, CoordinateKind, Coupler, Model, Obstacle, Units};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 pub use grid::{check_grid, grid_axis, MAX_GRID_VALUES};
-pub use raw::RawGridAxis;
-use raw::{RawFrame, RawHeader, RawModel};
+use raw::{RawCoupler, RawFrame, RawHeader};
+pub use raw::{RawGridAxis, RawModel};
 
 /// The K2 right shoulder of van der Helm et al. (1992), built into the binary.
 pub const K2_SHOULDER: &str = include_str!("../../../data/k2_shoulder.toml");
@@ -40,6 +40,25 @@ pub fn load(path: &std::path::Path) -> Result<Model> {
     from_str(&text, &path.display().to_string())
 }
 
+/// Builds a model from its tables as the file has them (the OpenSim reader's output); `file`
+/// names it in errors.
+pub(crate) fn build(raw: RawModel, file: &str) -> Result<Model> {
+    Builder { file, angle: DEGREE }.build(raw)
+}
+
+/// A model's tables as TOML text, the model file `load` reads back into the same model
+/// (every number written so that it reads back to the same bits).
+pub fn to_toml(raw: &RawModel, header: &str) -> Result<String> {
+    let body = toml::to_string(raw).map_err(|e| Error::Model {
+        file: "<TOML writer>".into(),
+        table: "file".into(),
+        field: "syntax".into(),
+        message: e.to_string(),
+    })?;
+    let comments: String = header.lines().map(|l| format!("# {l}\n")).collect();
+    Ok(format!("{comments}\n{body}"))
+}
+
 /// Parses a model from TOML text; `file` names it in errors.
 pub fn from_str(text: &str, file: &str) -> Result<Model> {
     let raw: RawModel = toml::from_str(text).map_err(|e| Error::Model {
@@ -48,8 +67,11 @@ pub fn from_str(text: &str, file: &str) -> Result<Model> {
         field: "syntax".into(),
         message: e.to_string().trim().replace('\n', " "),
     })?;
-    Builder { file }.build(raw)
+    Builder { file, angle: DEGREE }.build(raw)
 }
+
+/// Degrees to radians, as `f64::to_radians` multiplies.
+const DEGREE: f64 = std::f64::consts::PI / 180.0;
 
 /// The largest magnitude a number of a model may have, in its unit (or degrees): the
 /// evaluation squares lengths and takes products of four of them, and a model whose numbers
@@ -65,10 +87,19 @@ fn too_large(v: f64) -> String {
 
 struct Builder<'a> {
     file: &'a str,
+    /// The factor from the file's angles to radians (`[model] angles`).
+    angle: f64,
 }
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::from(a)
+}
+
+/// The axes of a frame turned by body-fixed X-Y-Z angles (radians): Rx(a) · Ry(b) · Rz(c), as
+/// OpenSim orients its offset frames and wrap objects.
+pub fn body_xyz(angles: [f64; 3]) -> Matrix3<f64> {
+    let r = |axis: Vector3<f64>, a: f64| Rotation3::from_axis_angle(&Unit::new_unchecked(axis), a).into_inner();
+    r(Vector3::x(), angles[0]) * r(Vector3::y(), angles[1]) * r(Vector3::z(), angles[2])
 }
 
 impl Builder<'_> {
@@ -100,12 +131,28 @@ impl Builder<'_> {
         }
     }
 
+    /// The factor from a file's value of a coordinate of `kind` to the model's (radians for an
+    /// angle).
+    fn factor(&self, kind: CoordinateKind) -> f64 {
+        match kind {
+            CoordinateKind::Rotational => self.angle,
+            CoordinateKind::Translational | CoordinateKind::Coupled => 1.0,
+        }
+    }
+
     fn frame(&self, table: &str, field: &str, raw: Option<&RawFrame>) -> Result<Frame> {
         let Some(raw) = raw else { return Ok(Frame::IDENTITY) };
         if let Some(o) = raw.origin.filter(|o| o.iter().all(|v| v.is_finite())) {
             self.finite(table, &format!("{field}.origin"), &o)?;
         }
         let origin = v3(raw.origin.unwrap_or([0.0; 3]));
+        if let Some(angles) = raw.rotation {
+            if raw.x.is_some() || raw.z.is_some() {
+                return Err(self.err(table, field, "give its axes as x and z or as a rotation, not both"));
+            }
+            self.finite(table, &format!("{field}.rotation"), &angles)?;
+            return Ok(Frame { origin, axes: body_xyz(angles.map(|a| a * self.angle)) });
+        }
         let z = v3(raw.z.unwrap_or([0.0, 0.0, 1.0]));
         let frame = match raw.x {
             Some(x) => Frame::from_x_z(field, origin, v3(x), z),
@@ -114,8 +161,15 @@ impl Builder<'_> {
         frame.map_err(|e| self.rewrap(table, e))
     }
 
-    fn build(&self, raw: RawModel) -> Result<Model> {
+    fn build(mut self, raw: RawModel) -> Result<Model> {
         let units = self.units(&raw.model)?;
+        self.angle = match raw.model.angles.as_deref() {
+            None | Some("deg") => DEGREE,
+            Some("rad") => 1.0,
+            Some(other) => {
+                return Err(self.err("model", "angles", format!("\"{other}\" is not one of \"deg\", \"rad\"")))
+            }
+        };
         let (bodies, coordinates) = self.bodies(&raw.body)?;
         let obstacles = self.obstacles(&raw.obstacle, &bodies)?;
         let muscles = self.muscles(&raw.muscle, &bodies, &coordinates, &obstacles)?;
@@ -128,12 +182,46 @@ impl Builder<'_> {
             obstacles,
             muscles,
             sweep: Vec::new(),
+            couplers: Vec::new(),
         };
+        model.couplers = self.couplers(&raw.coupler, &model.coordinates)?;
         if let Some(sweep) = raw.sweep {
             model.sweep = self.sweep(&model, &sweep.grid)?;
         }
         self.line_points(&model)?;
         Ok(model)
+    }
+
+    /// The couplers: each a dependent coordinate as a function of another, no coordinate
+    /// dependent twice, none both dependent and followed.
+    fn couplers(&self, raw: &[RawCoupler], coordinates: &[Coordinate]) -> Result<Vec<Coupler>> {
+        let mut out: Vec<Coupler> = Vec::new();
+        for k in raw {
+            let table = format!("coupler \"{}\"", k.name);
+            let dependent = self.coordinate(coordinates, &table, "dependent", &k.dependent)?;
+            let independent = self.coordinate(coordinates, &table, "independent", &k.independent)?;
+            if dependent == independent {
+                return Err(self.err(&table, "independent", "a coordinate cannot follow itself"));
+            }
+            if out.iter().any(|o| o.dependent == dependent) {
+                return Err(self.err(&table, "dependent", format!("\"{}\" already follows a coupler", k.dependent)));
+            }
+            let function = self.function(&table, "function", &k.function)?;
+            out.push(Coupler { name: k.name.clone(), dependent, independent, function });
+        }
+        for k in &out {
+            if out.iter().any(|o| o.dependent == k.independent) {
+                return Err(self.err(
+                    &format!("coupler \"{}\"", k.name),
+                    "independent",
+                    format!(
+                        "\"{}\" follows a coupler itself: chains of couplers are not supported",
+                        coordinates[k.independent].name
+                    ),
+                ));
+            }
+        }
+        Ok(out)
     }
 
     /// Every point of every line within [`MAX_MAGNITUDE`]: attachment polynomials, their t

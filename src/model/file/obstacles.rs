@@ -6,6 +6,7 @@ use super::{v3, Builder};
 use crate::error::Result;
 use crate::frame::Frame;
 use crate::model::{Body, Obstacle, ObstacleShape};
+use crate::wrap::Quadrant;
 
 impl Builder<'_> {
     /// The obstacles, on the bodies named.
@@ -43,6 +44,22 @@ impl Builder<'_> {
                     self.finite(&table, "radii", &radii)?;
                     (own_body()?, ObstacleShape::Ellipsoid { radii: v3(radii), frame: frame()? })
                 }
+                "wrap_sphere" => {
+                    let quadrant = self.quadrant(&table, o.quadrant.as_deref())?;
+                    (own_body()?, ObstacleShape::WrapSphere { radius: radius(false)?, frame: frame()?, quadrant })
+                }
+                "wrap_cylinder" => {
+                    let quadrant = self.quadrant(&table, o.quadrant.as_deref())?;
+                    let length = o.length.ok_or_else(|| self.err(&table, "length", "missing"))?;
+                    if !(length.is_finite() && length > 0.0) {
+                        return Err(self.err(&table, "length", format!("{length}: needs a finite length > 0")));
+                    }
+                    self.finite(&table, "length", &[length])?;
+                    (
+                        own_body()?,
+                        ObstacleShape::WrapCylinder { radius: radius(false)?, length, frame: frame()?, quadrant },
+                    )
+                }
                 "double_cylinder" => {
                     let cyl = |key: &str, c: Option<&RawCylinder>| -> Result<(usize, f64, Frame)> {
                         let c = c.ok_or_else(|| self.err(&table, key, "missing: a double cylinder needs u and v"))?;
@@ -69,13 +86,29 @@ impl Builder<'_> {
                         &table,
                         "type",
                         format!(
-                            "\"{other}\" is not one of sphere, cylinder, double_cylinder, capped_cylinder, ellipsoid"
+                            "\"{other}\" is not one of sphere, cylinder, double_cylinder, capped_cylinder, ellipsoid, \
+                             wrap_sphere, wrap_cylinder"
                         ),
                     ))
                 }
             };
+            let opensim = matches!(shape, ObstacleShape::WrapSphere { .. } | ObstacleShape::WrapCylinder { .. });
+            if !opensim && (o.quadrant.is_some() || o.length.is_some()) {
+                return Err(self.err(
+                    &table,
+                    "quadrant",
+                    "quadrant and length belong to wrap_sphere and wrap_cylinder",
+                ));
+            }
             obstacles.push(Obstacle { name: o.name.clone(), body: b, shape });
         }
         Ok(obstacles)
+    }
+
+    /// An OpenSim quadrant: `all` (the default), `+x`, `-x`, `+y`, `-y`, `+z`, `-z`.
+    fn quadrant(&self, table: &str, raw: Option<&str>) -> Result<Quadrant> {
+        let text = raw.unwrap_or("all");
+        Quadrant::parse(text)
+            .ok_or_else(|| self.err(table, "quadrant", format!("\"{text}\" is not one of all, +x, -x, +y, -y, +z, -z")))
     }
 }

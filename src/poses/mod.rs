@@ -1,13 +1,18 @@
-//! Pose batches: a grid sweep over named coordinates, or an explicit list from CSV or .npy.
+//! Pose batches: a grid sweep over named coordinates, or an explicit list from CSV, .npy or an
+//! OpenSim motion file ([`MotRows`]).
 //! Batches are produced in chunks, so a sweep far larger than memory streams through.
 //!
 //! A pose is one value per model coordinate, radians, in [`Model::coordinates`] order. Files
 //! and grids are in degrees.
 
+mod mot;
+
 use std::io::Read;
 
+pub use mot::MotRows;
+
 use crate::error::{Error, Result};
-use crate::model::{GridAxis, Model, MAX_POSE_DEGREES};
+use crate::model::{CoordinateKind, GridAxis, Model, MAX_POSE_DEGREES};
 
 /// Where poses come from.
 pub enum PoseSource {
@@ -86,7 +91,7 @@ impl PoseSource {
 }
 
 /// A pose value (degrees) that cannot be one: not finite, or beyond [`MAX_POSE_DEGREES`].
-fn bad_value(v: f64) -> Option<String> {
+pub(crate) fn bad_value(v: f64) -> Option<String> {
     match v {
         v if !v.is_finite() => Some(format!("{v} is not finite")),
         v if v.abs() > MAX_POSE_DEGREES => Some(format!("{v:e} degrees is beyond {MAX_POSE_DEGREES:e}")),
@@ -94,7 +99,7 @@ fn bad_value(v: f64) -> Option<String> {
     }
 }
 
-fn poses_err(source: &str, message: impl Into<String>) -> Error {
+pub(crate) fn poses_err(source: &str, message: impl Into<String>) -> Error {
     Error::Poses { source_name: source.to_string(), message: message.into() }
 }
 
@@ -124,13 +129,18 @@ pub fn out_of_range(model: &Model, axes: &[GridAxis]) -> Vec<String> {
             let c = &model.coordinates[a.coordinate];
             let (lo, hi) = a.range();
             (lo < c.min - 1e-12 || hi > c.max + 1e-12).then(|| {
+                let (unit, f) = match c.kind {
+                    CoordinateKind::Rotational => ("degrees", 180.0 / std::f64::consts::PI),
+                    CoordinateKind::Translational => ("in the model's unit", 1.0),
+                    CoordinateKind::Coupled => ("as a number", 1.0),
+                };
                 format!(
-                    "{} goes from {:.3} to {:.3} degrees, outside its range [{}, {}]",
+                    "{} goes from {:.3} to {:.3} {unit}, outside its range [{}, {}]",
                     c.name,
-                    lo.to_degrees(),
-                    hi.to_degrees(),
-                    c.min.to_degrees(),
-                    c.max.to_degrees()
+                    lo * f,
+                    hi * f,
+                    c.min * f,
+                    c.max * f
                 )
             })
         })
@@ -144,6 +154,7 @@ pub struct CsvRows {
     reader: csv::Reader<Box<dyn Read>>,
     columns: Vec<usize>,
     headers: Vec<String>,
+    kinds: Vec<CoordinateKind>,
     base: Vec<f64>,
     row: usize,
 }
@@ -179,7 +190,8 @@ impl CsvRows {
             return Err(poses_err(name, "no columns: the header names the coordinates"));
         }
         let headers = header.iter().map(String::from).collect();
-        Ok(CsvRows { name: name.to_string(), reader, columns, headers, base: model.default_pose(), row: 1 })
+        let kinds = model.coordinates.iter().map(|c| c.kind).collect();
+        Ok(CsvRows { name: name.to_string(), reader, columns, headers, kinds, base: model.default_pose(), row: 1 })
     }
 }
 
@@ -212,7 +224,7 @@ impl RowReader for CsvRows {
                 if let Some(why) = bad_value(v) {
                     return Err(poses_err(&self.name, format!("row {}, column \"{header}\": {why}", self.row)));
                 }
-                out[start + c] = v.to_radians();
+                out[start + c] = self.kinds[c].from_file_factor() * v;
             }
             n += 1;
         }
@@ -225,7 +237,7 @@ impl RowReader for CsvRows {
 pub struct NpyRows {
     name: String,
     values: Box<dyn Iterator<Item = std::io::Result<f64>>>,
-    columns: usize,
+    kinds: Vec<CoordinateKind>,
     rows_left: usize,
     row: usize,
 }
@@ -257,7 +269,8 @@ impl NpyRows {
             }
             other => return Err(poses_err(&name, format!("dtype {other}: expected float64 (<f8) or float32 (<f4)"))),
         };
-        Ok(NpyRows { name, values, columns: n, rows_left, row: 0 })
+        let kinds = model.coordinates.iter().map(|c| c.kind).collect();
+        Ok(NpyRows { name, values, kinds, rows_left, row: 0 })
     }
 }
 
@@ -265,7 +278,7 @@ impl RowReader for NpyRows {
     fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize> {
         let n = max.min(self.rows_left);
         for _ in 0..n {
-            for c in 0..self.columns {
+            for (c, kind) in self.kinds.iter().enumerate() {
                 let v = self
                     .values
                     .next()
@@ -274,7 +287,7 @@ impl RowReader for NpyRows {
                 if let Some(why) = bad_value(v) {
                     return Err(poses_err(&self.name, format!("row {}, column {c}: {why}", self.row)));
                 }
-                out.push(v.to_radians());
+                out.push(kind.from_file_factor() * v);
             }
             self.row += 1;
         }

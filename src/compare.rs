@@ -142,8 +142,9 @@ pub enum Category {
     OpenSimExtraTurn,
     /// Both wrap the same objects, OpenSim on another side of one.
     OtherSide,
-    /// OpenSim wraps a cylinder whose exact contacts lie beyond both its ends, where OpenSim's
-    /// approximate ones do not (on the infinite cylinder the two would wrap alike).
+    /// OpenSim wraps a finite cylinder that musclewrap leaves straight as beyond its ends,
+    /// where on the infinite cylinder the two would wrap alike (musclewrap decides the finite
+    /// length from OpenSim's own contacts, so only rounding at the threshold should land here).
     CylinderEnds,
     /// Several wraps on one path took each other's contacts away turn after turn (OpenSim's
     /// rounds did not settle; musclewrap flags the path not converged).
@@ -162,7 +163,7 @@ impl Category {
             Category::SameWrap => "both wrap the same objects, same sides",
             Category::OpenSimExtraTurn => "OpenSim goes round a cylinder more than a full turn (wrap angle > 360°)",
             Category::OtherSide => "both wrap, OpenSim round another side",
-            Category::CylinderEnds => "OpenSim wraps a cylinder whose exact contacts lie beyond both its ends",
+            Category::CylinderEnds => "OpenSim wraps a cylinder that musclewrap finds beyond its ends",
             Category::NotSettled => "the wraps' turns did not settle (musclewrap flags it not converged)",
             Category::OnlyOpenSimWraps => "OpenSim wraps, musclewrap's exact test does not",
             Category::OnlyMusclewrapWraps => "musclewrap wraps, OpenSim does not",

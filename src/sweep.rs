@@ -21,9 +21,10 @@ use crate::output::csv::{lines_csv, ResultsCsv};
 use crate::output::files::{remove_previous_run, write_atomic};
 use crate::output::plot::{muscle_plots, Curves, MAX_PLOTTED_POSES};
 use crate::output::summary::{Seconds, SweepSummary};
-use crate::poses::{CsvRows, Grid, MotRows, NpyRows, PoseSource};
+use crate::poses::{scan_ranges, CsvRows, Grid, MotRows, NpyRows, PoseSource};
 
 /// Where the poses come from.
+#[derive(Clone, Debug)]
 pub enum PoseInput {
     /// A grid (the model's default sweep when built from `[sweep]`).
     Grid(Vec<GridAxis>),
@@ -54,6 +55,8 @@ pub struct SweepOptions {
     pub chunk_poses: usize,
     /// A label for the model in reports (its file, or the embedded name).
     pub model_source: String,
+    /// Poses from a file outside a coordinate's range are an error, not a warning.
+    pub strict: bool,
 }
 
 /// What happens along a sweep, for the caller to show.
@@ -123,6 +126,22 @@ fn open_poses(model: &Model, input: PoseInput) -> Result<OpenPoses> {
     })
 }
 
+/// A pose file read through before the run: its values as the run will read them, and where
+/// they leave a coordinate's range (a warning each; with `strict`, an error naming them all).
+/// Grids are checked where they are given.
+fn check_pose_file(model: &Model, input: &PoseInput, strict: bool) -> Result<Vec<String>> {
+    let name = match input {
+        PoseInput::Grid(_) => return Ok(Vec::new()),
+        PoseInput::Csv(p) | PoseInput::Npy(p) | PoseInput::Mot(p, _) => p.display().to_string(),
+    };
+    let (mut source, given, _, _) = open_poses(model, input.clone())?;
+    let (_, outside) = scan_ranges(model, &mut source, &given)?;
+    if strict && !outside.is_empty() {
+        return Err(Error::Poses { source_name: name, message: format!("{} (--strict)", outside.join("; ")) });
+    }
+    Ok(outside.into_iter().map(|m| format!("warning: {name}: {m}")).collect())
+}
+
 /// The plots of `curves` (none without them), and what the summary says of them.
 fn draw_plots(model: &Model, lines: &[Line], curves: Option<&Curves>, opts: &SweepOptions) -> (Vec<PathBuf>, String) {
     match curves {
@@ -146,9 +165,11 @@ pub fn run(
 ) -> Result<SweepReport> {
     let t_setup = Instant::now();
     let out = &opts.out_dir;
-    // The poses first: a pose file that cannot be read leaves the previous run's files alone.
+    // The poses first, a pose file read through once: one that cannot be read, or (strict)
+    // that leaves a coordinate's range, leaves the previous run's files alone.
+    let range_warnings = check_pose_file(model, &input, opts.strict)?;
     let (mut source, swept, grid_axes, notes) = open_poses(model, input)?;
-    for note in &notes {
+    for note in notes.iter().chain(&range_warnings) {
         events(Event::Note(note));
     }
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.display().to_string(), source })?;

@@ -239,7 +239,9 @@ fn a_new_run_never_leaves_an_earlier_runs_files_beside_its_own() {
     assert!(!out.join("extensor.png").exists(), "stale plot");
     let (_, shape, _) = read_npy(&out.join("poses.npy"));
     assert_eq!(shape[0], 3);
-    // A run that fails part-way leaves no complete-looking file at all.
+    // A pose file that fails at its third row is read through before anything is touched:
+    // the previous run's files stay as they were.
+    let before = std::fs::read(out.join("lengths.npy")).unwrap();
     let bad = out.join("bad.csv");
     std::fs::write(&bad, "elbow_flexion\n10\n20\nabc\n").unwrap();
     let o = bin()
@@ -250,9 +252,22 @@ fn a_new_run_never_leaves_an_earlier_runs_files_beside_its_own() {
         .output()
         .unwrap();
     assert!(!o.status.success());
-    let left: Vec<String> =
+    assert!(String::from_utf8_lossy(&o.stderr).contains("abc"));
+    let mut left: Vec<String> =
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
-    assert_eq!(left, ["bad.csv"], "only the input is left");
+    left.sort();
+    let kept = [
+        "bad.csv",
+        "flags.npy",
+        "lengths.npy",
+        "lines.csv",
+        "moment_arms.npy",
+        "poses.npy",
+        "status.npy",
+        "summary.json",
+    ];
+    assert_eq!(left, kept, "the previous run is left whole");
+    assert_eq!(std::fs::read(out.join("lengths.npy")).unwrap(), before);
     std::fs::remove_dir_all(&out).unwrap();
 }
 

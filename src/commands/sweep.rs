@@ -52,7 +52,8 @@ pub struct Args {
     /// Skip the plots.
     #[arg(long)]
     pub no_plots: bool,
-    /// A grid outside a coordinate's range is an error rather than a warning.
+    /// Poses outside a coordinate's range (a grid's or a pose file's) are an error rather
+    /// than a warning.
     #[arg(long)]
     pub strict: bool,
     /// Poses per chunk (the GPU may take fewer): memory grows with it, speed barely.
@@ -94,6 +95,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         plots: !args.no_plots,
         chunk_poses: args.chunk.max(1),
         model_source: model_source.clone(),
+        strict: args.strict,
     };
     let mut progress = Progress::new(args.quiet);
     let report = crate::sweep::run(&model, input, &opts, &mut |e| progress.show(e))?;

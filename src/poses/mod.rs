@@ -126,25 +126,65 @@ pub fn parse_grid_arg(model: &Model, arg: &str) -> Result<GridAxis> {
 pub fn out_of_range(model: &Model, axes: &[GridAxis]) -> Vec<String> {
     axes.iter()
         .filter_map(|a| {
-            let c = &model.coordinates[a.coordinate];
             let (lo, hi) = a.range();
-            (lo < c.min - 1e-12 || hi > c.max + 1e-12).then(|| {
-                let (unit, f) = match c.kind {
-                    CoordinateKind::Rotational => ("degrees", 180.0 / std::f64::consts::PI),
-                    CoordinateKind::Translational => ("in the model's unit", 1.0),
-                    CoordinateKind::Coupled => ("as a number", 1.0),
-                };
-                format!(
-                    "{} goes from {:.3} to {:.3} {unit}, outside its range [{}, {}]",
-                    c.name,
-                    lo * f,
-                    hi * f,
-                    c.min * f,
-                    c.max * f
-                )
-            })
+            leaves_range(model, a.coordinate, lo, hi).then(|| range_message(model, a.coordinate, lo, hi, ""))
         })
         .collect()
+}
+
+/// Whether values from `lo` to `hi` leave coordinate `c`'s range.
+fn leaves_range(model: &Model, c: usize, lo: f64, hi: f64) -> bool {
+    let c = &model.coordinates[c];
+    lo < c.min - 1e-12 || hi > c.max + 1e-12
+}
+
+/// "NAME goes from LO to HI UNIT[ (N of M poses)], outside its range [MIN, MAX]".
+fn range_message(model: &Model, c: usize, lo: f64, hi: f64, count: &str) -> String {
+    let c = &model.coordinates[c];
+    let (unit, f) = match c.kind {
+        CoordinateKind::Rotational => ("degrees", 180.0 / std::f64::consts::PI),
+        CoordinateKind::Translational => ("in the model's unit", 1.0),
+        CoordinateKind::Coupled => ("as a number", 1.0),
+    };
+    format!(
+        "{} goes from {:.3} to {:.3} {unit}{count}, outside its range [{:.3}, {:.3}]",
+        c.name,
+        lo * f,
+        hi * f,
+        c.min * f,
+        c.max * f
+    )
+}
+
+/// Reads `source` to its end and says, per coordinate of `given` (those the source sets),
+/// where its poses leave the coordinate's range, with how many of them do; the number of
+/// poses read. A bad value fails here as it would in the run.
+pub fn scan_ranges(model: &Model, source: &mut PoseSource, given: &[usize]) -> Result<(usize, Vec<String>)> {
+    let n = model.coordinates.len();
+    let mut extremes = vec![(f64::INFINITY, f64::NEG_INFINITY, 0usize); given.len()];
+    let (mut poses, mut buffer) = (0, Vec::new());
+    loop {
+        buffer.clear();
+        let got = source.next_chunk(n, 4096, &mut buffer)?;
+        if got == 0 {
+            break;
+        }
+        poses += got;
+        for pose in buffer.chunks_exact(n) {
+            for (&c, (lo, hi, outside)) in given.iter().zip(extremes.iter_mut()) {
+                let v = pose[c];
+                (*lo, *hi) = (lo.min(v), hi.max(v));
+                *outside += usize::from(leaves_range(model, c, v, v));
+            }
+        }
+    }
+    let messages = given
+        .iter()
+        .zip(&extremes)
+        .filter(|(_, e)| e.2 > 0)
+        .map(|(&c, &(lo, hi, outside))| range_message(model, c, lo, hi, &format!(" ({outside} of {poses} poses)")))
+        .collect();
+    Ok((poses, messages))
 }
 
 /// A CSV pose file: a header of coordinate names (any subset, any order; the others stay at

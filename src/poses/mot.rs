@@ -142,7 +142,7 @@ impl MotRows {
             notes.push(format!("{name}: columns matched to no coordinate, read past: {}", unmatched.join(", ")));
         }
         let degrees = in_degrees.unwrap_or_else(|| {
-            notes.push(format!("{name}: no inDegrees in the header: angles read as degrees"));
+            notes.push(format!("warning: {name}: no inDegrees in the header: rotational columns read as degrees"));
             true
         });
         let factors = columns

@@ -15,8 +15,9 @@
 //!   cylinder, or cross the quadrant's plane with its point nearest the axis on the other side;
 //!   where neither does, the path wraps round the quadrant's side whether or not the segment
 //!   comes near. The side is the one OpenSim's table of tangent candidates picks.
-//! - **Finite length**: a cylinder path whose two contacts both lie beyond the cylinder's ends
-//!   is straight; one contact beyond an end is kept, on the infinite cylinder, as OpenSim does.
+//! - **Finite length**: OpenSim's own approximate contacts decide it: where both lie beyond
+//!   the cylinder's ends the segment is straight; else the exact path over the infinite
+//!   cylinder is taken, as OpenSim takes its own, also where an exact contact lies beyond an end.
 //!
 //! Every engaged path is also marked mandatory or not: a path with several candidate segments
 //! takes the first mandatory one, else the wrapped one that adds least (OpenSim's PathWrap).
@@ -215,11 +216,105 @@ fn cylinder_rule(radius: f64, half_length: f64, quadrant: Quadrant, p: Vector3<f
     let Some(contacts) = cylinder_contacts(r, &p, &s) else {
         return Engaged::straight(p, s, Status::Inside, true);
     };
-    let beyond = |z: f64| z.abs() > half_length;
-    if beyond(contacts.q.z) && beyond(contacts.t.z) {
+    // The finite length, by OpenSim's rule on its own approximate contacts: where both lie
+    // beyond the ends, no wrap; else the exact path over the infinite cylinder, as OpenSim's.
+    if opensim_contacts_beyond_ends(radius, half_length, quadrant, ccw, &p, &s) {
         return Engaged::straight(p, s, Status::Straight, segment_cuts_finite_cylinder(radius, half_length, &p, &s));
     }
     Engaged { path: contacts.path(&p, &s), mandatory }
+}
+
+/// Whether the two tangent points that OpenSim 4.6's WrapCylinder computes (its own
+/// approximation of the contacts, which only decides the finite length here) both lie beyond
+/// the cylinder's ends. OpenSim takes a tangent point on each end's cross-section, at the
+/// height of P and of S (the pair the quadrant's table or, for `all`, the most nearly parallel
+/// radii pick), then slides each along the axis into the plane through P, S and an apex on the
+/// cylinder at the axis point nearest the segment's weighted midpoint, keeping a slide only
+/// where it moves the point towards the other end's height.
+fn opensim_contacts_beyond_ends(
+    radius: f64,
+    half_length: f64,
+    quadrant: Quadrant,
+    ccw: bool,
+    p: &Vector3<f64>,
+    s: &Vector3<f64>,
+) -> bool {
+    let unit = |v: Vector3<f64>| if v.norm() >= f64::EPSILON { v / v.norm() } else { Vector3::zeros() };
+    let ((r1a, r1b), (r2a, r2b)) = (tangent_candidates(radius, p), tangent_candidates(radius, s));
+    let (foot1, foot2) = (Vector3::new(0.0, 0.0, p.z), Vector3::new(0.0, 0.0, s.z));
+    let (d1, d2) = (p.xy().norm(), s.xy().norm());
+    let (mut r1, mut r2, far) = match quadrant {
+        Quadrant::All => {
+            let radial = |r: &Vector3<f64>, foot: &Vector3<f64>| unit(r - foot);
+            let (a1, b1, a2, b2) =
+                (radial(&r1a, &foot1), radial(&r1b, &foot1), radial(&r2a, &foot2), radial(&r2b, &foot2));
+            let (aa, ab, ba, bb) = (a1.dot(&a2), a1.dot(&b2), b1.dot(&a2), b1.dot(&b2));
+            let pair = if aa > ab && aa > ba && aa > bb {
+                (r1a, r2a)
+            } else if ab > ba && ab > bb {
+                (r1a, r2b)
+            } else if ba > bb {
+                (r1b, r2a)
+            } else {
+                (r1b, r2b)
+            };
+            (pair.0, pair.1, false)
+        }
+        Quadrant::Half { .. } => {
+            let alpha_larger = radial_angle(&r1a, &r2b) > radial_angle(&r1b, &r2a);
+            match ccw {
+                true => (r1a, r2b, alpha_larger),
+                false => (r1b, r2a, !alpha_larger),
+            }
+        }
+    };
+    // The apex: on the cylinder at the axis point nearest the weighted midpoint, on its side
+    // (the far side where the table says so).
+    let mid = p + (s - p) * (d1 / (d1 + d2));
+    let axis_point = Vector3::new(0.0, 0.0, mid.z);
+    let normal = unit(unit(p - axis_point).cross(&unit(s - axis_point)));
+    let v1 = unit(Vector3::z().cross(&normal));
+    let (a1, a2) = (axis_point + v1 * radius, axis_point - v1 * radius);
+    let near_a1 = (mid - a1).norm_squared() < (mid - a2).norm_squared();
+    let apex = if near_a1 != far { a1 } else { a2 };
+    let normal = unit(unit(p - apex).cross(&unit(s - apex)));
+    let offset = -p.dot(&normal);
+    // OpenSim intersects the plane with a 20 m segment along the axis centred on r, and
+    // gives up where the segment's rate across the plane is below 1e-5 (|n_z| < 5e-7); here
+    // the whole line, the same for every path shorter than 5 m (a slide of more than 10 m
+    // could not bring r nearer the other end's height), and in any scale.
+    let onto_plane =
+        |r: &Vector3<f64>| (normal.z.abs() >= 5e-7).then(|| r + Vector3::z() * ((-offset - normal.dot(r)) / normal.z));
+    // OpenSim tests the slide with the other end's axis point as a line's direction: the
+    // slid height must lie nearer the other end's, and never where that end is at height 0.
+    let towards = |slid: f64, own: f64, other: f64| other != 0.0 && (slid - other).abs() < (own - other).abs();
+    if let Some(r) = onto_plane(&r1) {
+        if towards(r.z, p.z, s.z) {
+            r1 = r;
+        }
+    }
+    if let Some(r) = onto_plane(&r2) {
+        if towards(r.z, s.z, p.z) {
+            r2 = r;
+        }
+    }
+    r1.z.abs() > half_length && r2.z.abs() > half_length
+}
+
+/// The two tangent points from `x` on the cross-section at its height: a counter-clockwise of
+/// it about +z, b clockwise.
+fn tangent_candidates(radius: f64, x: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let (v, d) = (x.xy() / x.xy().norm(), x.xy().norm());
+    let foot = v * (radius * radius / d);
+    let side = Vector2::new(-v.y, v.x) * (radius * radius - radius.powi(4) / (d * d)).max(0.0).sqrt();
+    let lift = |w: Vector2<f64>| Vector3::new(w.x, w.y, x.z);
+    (lift(foot + side), lift(foot - side))
+}
+
+/// The angle between the radii to two points, seen along the axis.
+fn radial_angle(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let (a, b) = (a.xy(), b.xy());
+    (a.dot(&b) / (a.norm() * b.norm())).clamp(-1.0, 1.0).acos()
 }
 
 /// Whether the shorter of the two ways round the cylinder's cross-section is counter-clockwise:
@@ -237,20 +332,9 @@ fn shorter_way_is_ccw(radius: f64, p: &Vector3<f64>, s: &Vector3<f64>) -> bool {
 /// four points lie on the quadrant's side, and where none does, the pair whose radii make the
 /// larger angle.
 fn cylinder_table_says_ccw(radius: f64, quadrant: Quadrant, p: &Vector3<f64>, s: &Vector3<f64>) -> bool {
-    let tangents = |x: &Vector3<f64>| {
-        let (v, d) = (x.xy() / x.xy().norm(), x.xy().norm());
-        let foot = v * (radius * radius / d);
-        let side = Vector2::new(-v.y, v.x) * (radius * radius - radius.powi(4) / (d * d)).max(0.0).sqrt();
-        let lift = |w: Vector2<f64>| Vector3::new(w.x, w.y, x.z);
-        (lift(foot + side), lift(foot - side))
-    };
-    let ((r1a, r1b), (r2a, r2b)) = (tangents(p), tangents(s));
+    let ((r1a, r1b), (r2a, r2b)) = (tangent_candidates(radius, p), tangent_candidates(radius, s));
     let on = |r: &Vector3<f64>| quadrant.holds(r);
-    let angle = |a: &Vector3<f64>, b: &Vector3<f64>| {
-        let (a, b) = (a.xy(), b.xy());
-        (a.dot(&b) / (a.norm() * b.norm())).clamp(-1.0, 1.0).acos()
-    };
-    let alpha_larger = angle(&r1a, &r2b) > angle(&r1b, &r2a);
+    let alpha_larger = radial_angle(&r1a, &r2b) > radial_angle(&r1b, &r2a);
     match (on(&r1a), on(&r1b)) {
         (true, true) => !on(&r2a),
         (true, false) => true,
@@ -286,6 +370,28 @@ fn segment_cuts_finite_cylinder(radius: f64, half_length: f64, p: &Vector3<f64>,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// OpenSim 4.6's answers (its WrapCylinder on ground, R = 0.02, length 0.1, a path of two
+    /// points, run on these very points): the numbers are OpenSim's lengths, written down.
+    #[test]
+    fn finite_length_as_opensim_decides_it() {
+        let straight = |e: &Engaged| e.path.status == Status::Straight;
+        let at = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        // The segment crosses the axis line at z = 0.07, beyond the end: OpenSim 0.2 straight.
+        let e = wrap_opensim_cylinder(0.02, 0.05, Quadrant::All, at(-0.1, 0.01, 0.07), at(0.1, 0.01, 0.07));
+        assert!(straight(&e));
+        // Crossing at z = 0.055 with OpenSim's first contact inside the length: it wraps,
+        // OpenSim 0.129316 (its helix; the exact one is not longer).
+        let e = wrap_opensim_cylinder(0.02, 0.05, Quadrant::All, at(-0.03, 0.005, 0.0), at(0.03, 0.005, 0.11));
+        assert_eq!(e.path.status, Status::Wrapped);
+        assert!(e.path.length <= 0.129316 + 1e-6 && e.path.length > 0.1253, "{}", e.path.length);
+        // tests/data/opensim/legacy.osim, flexor_over_radius at pose 2 (radius_cyl, R = 0.012,
+        // length 0.1, +y): the exact contacts lie on the cylinder, OpenSim's both beyond its
+        // ends, and OpenSim's path is straight, 0.290259.
+        let (p, s) = (at(-0.02011623, -0.00126912, -0.11592371), at(0.00445819, -0.02117139, 0.1726071));
+        let e = wrap_opensim_cylinder(0.012, 0.05, Quadrant::parse("+y").unwrap(), p, s);
+        assert!(straight(&e));
+    }
 
     #[test]
     fn quadrants_read_as_opensim_writes_them() {

@@ -142,6 +142,25 @@ fn check_pose_file(model: &Model, input: &PoseInput, strict: bool) -> Result<Vec
     Ok(outside.into_iter().map(|m| format!("warning: {name}: {m}")).collect())
 }
 
+/// A note for each coordinate the poses give whose values the model replaces: a locked one
+/// (held at its default) or a coupler's dependent one (computed from its independent one).
+fn replaced_values(model: &Model, given: &[usize]) -> Vec<String> {
+    given
+        .iter()
+        .filter_map(|&c| {
+            let name = &model.coordinates[c].name;
+            if model.coordinates[c].locked {
+                return Some(format!("warning: {name} is locked: the poses' values are replaced by its default"));
+            }
+            let k = model.couplers.iter().find(|k| k.dependent == c)?;
+            Some(format!(
+                "warning: {name} follows {} (coupler {}): the poses' values are replaced by the coupler's",
+                model.coordinates[k.independent].name, k.name
+            ))
+        })
+        .collect()
+}
+
 /// The plots of `curves` (none without them), and what the summary says of them.
 fn draw_plots(model: &Model, lines: &[Line], curves: Option<&Curves>, opts: &SweepOptions) -> (Vec<PathBuf>, String) {
     match curves {
@@ -168,7 +187,8 @@ pub fn run(
     // The poses first, a pose file read through once: one that cannot be read, or (strict)
     // that leaves a coordinate's range, leaves the previous run's files alone.
     let range_warnings = check_pose_file(model, &input, opts.strict)?;
-    let (mut source, swept, grid_axes, notes) = open_poses(model, input)?;
+    let (mut source, swept, grid_axes, mut notes) = open_poses(model, input)?;
+    notes.extend(replaced_values(model, &swept));
     for note in notes.iter().chain(&range_warnings) {
         events(Event::Note(note));
     }

@@ -1,5 +1,6 @@
-//! `musclewrap import`: an OpenSim model (.osim) to musclewrap's model file (TOML), whose sweep
-//! is the .osim's; with `--compare`, how its paths compare with OpenSim's own answers.
+//! `musclewrap import`: an OpenSim model (.osim) to musclewrap's model file (TOML), which
+//! evaluates as the .osim does at every pose (it has no `[sweep]`: an .osim has none); with
+//! `--compare`, how its paths compare with OpenSim's own answers.
 
 use std::process::ExitCode;
 use std::time::Instant;

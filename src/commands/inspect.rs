@@ -30,6 +30,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
             value.trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| bad("not a finite number"))?;
         q[c] = model.coordinates[c].from_file(v);
     }
+    model.complete(&mut q); // locked coordinates and couplers, as a sweep takes them
     let mut out = BufWriter::new(std::io::stdout().lock());
     for value in inspect(&model, &q) {
         writeln!(out, "{value}").map_err(|source| Error::Io { path: "stdout".into(), source })?;

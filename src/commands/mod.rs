@@ -23,6 +23,9 @@ pub fn load_model(name: &str, options: osim::Options) -> Result<(Model, String)>
             for note in &import.notes {
                 eprintln!("note: {note}");
             }
+            for d in &import.differences {
+                eprintln!("differs from OpenSim: {d}");
+            }
             Ok((model, path.to_string()))
         }
         path => Ok((file::load(std::path::Path::new(path))?, path.to_string())),

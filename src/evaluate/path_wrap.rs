@@ -15,10 +15,10 @@ use crate::kinematics::Anchor;
 use crate::model::{Line, LineElement, Model};
 use crate::wrap::{distance, ObstacleSet, WrapResult};
 
-/// Rounds of the wraps' turns at most, and the change of length under which they stop (m; the
-/// model's unit, as OpenSim's 0.0005 is in its metres).
+/// Rounds of the wraps' turns at most, and the change of length under which they stop
+/// (OpenSim's, in metres; in the model's unit as many of it as make 0.0005 m).
 const ROUNDS: usize = 8;
-const SETTLED: f64 = 0.0005;
+const SETTLED_METRES: f64 = 0.0005;
 
 /// A point of a wrapped line: a point of the line, or a contact of one of its wraps.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +89,7 @@ pub fn wrap_line(model: &Model, line: &Line, q: &[f64], frames: &[Frame], placed
             (found[w], flags[w]) = place_wrap(model, line, w, placed, &mut nodes);
         }
         let length = path_length(&nodes);
-        if (length - last).abs() < SETTLED {
+        if (length - last).abs() < SETTLED_METRES * model.units.per_metre() {
             settled = true;
             break;
         }

@@ -33,8 +33,8 @@ pub struct Coordinate {
     pub body: usize,
     /// An angle or a length.
     pub kind: CoordinateKind,
-    /// OpenSim's `clamped`: the range is a hard limit in a simulation (kept, reported, never
-    /// applied to a given pose).
+    /// OpenSim's `clamped`: the range is a hard limit in a simulation (kept, written in
+    /// summary.json, never applied to a given pose: poses outside any range are warned of).
     pub clamped: bool,
     /// OpenSim's `locked`: held at its default whatever a pose gives.
     pub locked: bool,

@@ -46,6 +46,15 @@ impl Units {
             Units::Millimetre => "mm",
         }
     }
+
+    /// How many of the unit make a metre.
+    pub fn per_metre(self) -> f64 {
+        match self {
+            Units::Metre => 1.0,
+            Units::Centimetre => 100.0,
+            Units::Millimetre => 1000.0,
+        }
+    }
 }
 
 /// A whole model.

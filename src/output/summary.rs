@@ -91,7 +91,7 @@ impl SweepSummary<'_> {
             "model_source": self.model_source,
             "units": model.units.as_str(),
             "moment_arm_units": format!("{} per radian", model.units.as_str()),
-            "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "unit": c.file_unit(model.units), "default": c.to_file(c.default), "min": c.to_file(c.min), "max": c.to_file(c.max)})).collect::<Vec<_>>(),
+            "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "unit": c.file_unit(model.units), "default": c.to_file(c.default), "min": c.to_file(c.min), "max": c.to_file(c.max), "clamped": c.clamped, "locked": c.locked})).collect::<Vec<_>>(),
             "swept": self.swept.iter().map(|&c| model.coordinates[c].name.clone()).collect::<Vec<_>>(),
             "grid": grid,
             "counts": {"poses": self.poses, "lines": lines.len(), "muscles": model.muscles.len(), "evaluations": evaluations},

@@ -113,7 +113,7 @@ fn sphere_rule(radius: f64, quadrant: Quadrant, p: Vector3<f64>, s: Vector3<f64>
         return Engaged::straight(p, s, Status::Straight, false);
     }
     let (on_p, on_s) = (quadrant.holds(&p), quadrant.holds(&s));
-    let mandatory = quadrant == Quadrant::All || on_p || on_s;
+    let mandatory = quadrant != Quadrant::All && (on_p || on_s); // OpenSim: `all` is "wrapped", never mandatory
     let long = !(on_p && on_s) && sphere_goes_long_way(radius, quadrant, &p, &s);
     let path = if long { wrap_sphere_long_way(radius, p, s) } else { wrap_sphere(radius, p, s) };
     Engaged { mandatory: mandatory && path.status == Status::Wrapped, path }

@@ -45,6 +45,9 @@ impl Builder<'_> {
                     (own_body()?, ObstacleShape::Ellipsoid { radii: v3(radii), frame: frame()? })
                 }
                 "wrap_sphere" => {
+                    if let Some(length) = o.length {
+                        return Err(self.err(&table, "length", format!("{length}: a wrap_sphere has no length")));
+                    }
                     let quadrant = self.quadrant(&table, o.quadrant.as_deref())?;
                     (own_body()?, ObstacleShape::WrapSphere { radius: radius(false)?, frame: frame()?, quadrant })
                 }

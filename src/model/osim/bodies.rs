@@ -240,8 +240,13 @@ impl<'a, 'i> Reader<'_, 'a, 'i> {
             if axis == [0.0; 3] {
                 return Err(self.doc.err(ta, "its axis is 0 0 0"));
             }
+            let unknown = elements(ta).find(|e| !matches!(e.tag_name().name(), "coordinates" | "axis" | "function"));
             let function = match function_child(ta) {
                 Some(f) => Some(self.doc.function(f)?),
+                None if unknown.is_some() => {
+                    let tag = unknown.map_or("", |e| e.tag_name().name());
+                    return Err(self.doc.err(ta, format!("the function {tag} is not supported")));
+                }
                 None if names.is_empty() => Some(RawFunction::Constant { value: 0.0 }),
                 None => None, // OpenSim: a coordinate and no function is the coordinate itself
             };

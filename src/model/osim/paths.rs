@@ -9,7 +9,7 @@ use roxmltree::Node;
 use super::frames::{absolute, Frames, Placed};
 use super::functions::property;
 use super::wraps::Wrap;
-use super::xml::{child, name, objects};
+use super::xml::{child, elements, name, objects};
 use super::Reader;
 use crate::error::Result;
 use crate::model::file::raw::{RawAttachment, RawMoving, RawMovingAxis, RawMuscle, RawPathElement, RawWrap};
@@ -36,7 +36,17 @@ impl<'a, 'i> Reader<'_, 'a, 'i> {
     ) -> Result<Vec<RawMuscle>> {
         let mut out = Vec::new();
         for force in child(model, "ForceSet").into_iter().flat_map(objects) {
-            let Some(path) = child(force, "GeometryPath") else { continue };
+            let Some(path) = child(force, "GeometryPath") else {
+                // A path of another kind (FunctionBasedPath, Scholz2015GeometryPath) is not read.
+                if let Some(other) = elements(force).find(|e| e.tag_name().name().ends_with("Path")) {
+                    self.notes.push(format!(
+                        "{}: its path is a {}, which musclewrap does not read: left out",
+                        name(force),
+                        other.tag_name().name()
+                    ));
+                }
+                continue;
+            };
             let owner = format!("/forceset/{}/{}", name(force), name(path));
             let points = child(path, "PathPointSet")
                 .into_iter()

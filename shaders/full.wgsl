@@ -1,6 +1,6 @@
 // The full batch kernel: one invocation per (pose, line), lengths, status words and moment
 // arms. The model's lines stay resident; per pose only the body frames and the moment
-// coordinates' motions are uploaded. Each invocation walks its line's points in the root frame,
+// coordinates' motions of each body are uploaded. Each invocation walks its line's points in the root frame,
 // wraps its obstacle (sphere or cylinder) between the points around it, and writes the length,
 // the status word and −dL/dq per moment coordinate. Rust twins: src/evaluate/gpu/layout.rs
 // (GpuParams, GpuLine, GpuPoint, GpuMotion, GpuFrame); host: src/evaluate/gpu/full.rs; CPU
@@ -13,9 +13,10 @@ struct Params {
     n_moments: u32,     // coordinates to take moment arms about (0: none)
 }
 
-// The instantaneous motion of one coordinate at one pose: rotation about `axis` (times the
-// rate of turn) through `centre`, which moves at `linear`, root frame
-// (src/kinematics/motion.rs, CoordinateMotion).
+// The instantaneous motion of one body under one coordinate at one pose: rotation about `axis`
+// (times the rate of turn) through `centre`, which moves at `linear`, root frame; the sum of
+// the motions of every joint above the body that the coordinate moves, its own, a coupler's or
+// a rhythm's (src/kinematics/motion.rs, CoordinateMotion; src/evaluate/gpu/full.rs, body_motion).
 struct Motion {
     axis: vec4<f32>,    // w unused
     centre: vec4<f32>,  // w unused
@@ -48,7 +49,7 @@ struct Point {
 @group(0) @binding(3) var<storage, read> bodies: array<Frame>;     // n_poses × n_bodies
 @group(0) @binding(4) var<storage, read_write> out_length: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out_status: array<u32>;
-@group(0) @binding(6) var<storage, read> motions: array<Motion>;     // n_poses × n_moments
+@group(0) @binding(6) var<storage, read> motions: array<Motion>;     // n_poses × n_moments × n_bodies
 @group(0) @binding(7) var<storage, read> body_masks: array<u32>;     // bit k: moment coordinate k moves the body
 @group(0) @binding(8) var<storage, read_write> out_moments: array<f32>; // n_evaluations × n_moments
 
@@ -57,7 +58,7 @@ fn velocity(pose: u32, k: u32, body: u32, x: vec3<f32>) -> vec3<f32> {
     if ((body_masks[body] & (1u << k)) == 0u) {
         return vec3<f32>(0.0);
     }
-    let m = motions[pose * params.n_moments + k];
+    let m = motions[(pose * params.n_moments + k) * params.n_bodies + body];
     return cross(m.axis.xyz, x - m.centre.xyz) + m.linear.xyz;
 }
 

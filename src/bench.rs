@@ -16,7 +16,7 @@ use crate::evaluate::gpu::lean::LeanRunner;
 use crate::evaluate::gpu::GpuContext;
 use crate::evaluate::plan::{ClosedForm, Plan};
 use crate::evaluate::{DeviceChoice, Evaluator};
-use crate::kinematics::{body_frames, place_obstacles, visit_pieces, LinePiece};
+use crate::kinematics::{body_frames, complete_pose, place_obstacles, visit_pieces, LinePiece, PoseRule};
 use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
 
@@ -125,7 +125,9 @@ fn time_path(
     threads: Option<usize>,
 ) -> Result<Vec<f64>> {
     let grid = workload_grid(model, lines, evals);
-    let mut ev = Evaluator::new(model, lines.to_vec(), device, CHUNK_POSES, &[])?;
+    // The poses as a sweep completes them: a rhythm's driver on the grid moves the shoulder.
+    let given: Vec<usize> = grid.axes().iter().map(|a| a.coordinate).collect();
+    let mut ev = Evaluator::new(model, lines.to_vec(), device, CHUNK_POSES, &[])?.with_given(&given);
     let pool = match threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -177,10 +179,19 @@ fn time_kernel(
     let wanted = grid.axes().iter().map(|a| a.len()).product();
     let mut runner = LeanRunner::new(ctx, &plan, wanted)?;
     let mut poses = Vec::new();
+    let rule = grid_rule(model, &grid);
     let n_poses = PoseSource::Grid(grid).next_chunk(model.coordinates.len(), runner.max_poses(), &mut poses)?;
+    for q in poses.chunks_exact_mut(model.coordinates.len().max(1)) {
+        complete_pose(model, &rule, q);
+    }
     runner.time_dispatch(ctx, model, &poses, n_poses, 1)?;
     let seconds = (0..reps).map(|_| runner.time_dispatch(ctx, model, &poses, n_poses, 10)).collect::<Result<_>>()?;
     Ok(Some((n_poses * lines.len(), seconds)))
+}
+
+/// How a grid's poses are completed (as a sweep's: its axes given).
+fn grid_rule(model: &Model, grid: &Grid) -> PoseRule {
+    PoseRule::new(model, &grid.axes().iter().map(|a| a.coordinate).collect::<Vec<_>>())
 }
 
 /// The poses a workload runs over: `evals / lines` poses spanning the model's first swept
@@ -205,10 +216,12 @@ fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize
         return Vec::new();
     }
     let grid = workload_grid(model, lines, evals);
+    let rule = grid_rule(model, &grid);
     let mut q = model.default_pose();
     let mut found: Vec<Iterations> = Vec::new();
     for pose in 0..grid.axes().iter().map(|a| a.len()).product() {
         grid.pose(pose, &mut q);
+        complete_pose(model, &rule, &mut q);
         let frames = body_frames(model, &q);
         let placed = place_obstacles(model, &frames);
         for line in lines {

@@ -254,7 +254,7 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<Comparison> {
         model.complete(&mut q);
         let frames = body_frames(model, &q);
         let placed = place_obstacles(model, &frames);
-        let motions = coordinate_motions(model, &q, &frames);
+        let motions = coordinate_motions(model, &q, &frames, &coordinates);
         for (m, line) in line_of.iter().enumerate() {
             let ours = evaluate_line_placed(model, line, &q, &frames, &placed);
             let arms = moment_arms_placed(model, line, &q, &frames, &placed, &motions, &coordinates);

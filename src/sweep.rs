@@ -57,6 +57,8 @@ pub struct SweepOptions {
     pub model_source: String,
     /// Poses from a file outside a coordinate's range are an error, not a warning.
     pub strict: bool,
+    /// Also write `joint_moment_arms.npy`: partial moment arms about every joint coordinate.
+    pub joint_moment_arms: bool,
 }
 
 /// What happens along a sweep, for the caller to show.
@@ -153,9 +155,11 @@ fn replaced_values(model: &Model, given: &[usize]) -> Vec<String> {
                 return Some(format!("warning: {name} is locked: the poses' values are replaced by its default"));
             }
             let k = model.couplers.iter().find(|k| k.dependent == c)?;
+            let followed: Vec<&str> = k.terms.iter().map(|(i, _)| model.coordinates[*i].name.as_str()).collect();
             Some(format!(
                 "warning: {name} follows {} (coupler {}): the poses' values are replaced by the coupler's",
-                model.coordinates[k.independent].name, k.name
+                followed.join(", "),
+                k.name
             ))
         })
         .collect()
@@ -204,6 +208,20 @@ pub fn run(
     let adapter = evaluator.adapter().map_or("CPU (f64)".to_string(), |a| a.to_string());
 
     let mut arrays = Arrays::create(out, n_lines, n_m, &model.coordinates, on_gpu.iter().any(|&g| g))?;
+    if evaluator.drives_rhythm() {
+        arrays = arrays.with_rhythm(out)?;
+    }
+    // Joint moment arms: partial derivatives about every joint coordinate, on the CPU over the
+    // same (completed) poses.
+    let joint_coordinates: Vec<usize> = (0..model.coordinates.len()).filter(|&c| !model.is_driver(c)).collect();
+    let mut joint = match opts.joint_moment_arms {
+        true => {
+            arrays = arrays.with_joint_moment_arms(out, n_lines, joint_coordinates.len())?;
+            let e = Evaluator::new(model, lines.clone(), DeviceChoice::Cpu, opts.chunk_poses, &joint_coordinates)?;
+            Some(e.with_partial_moment_arms())
+        }
+        false => None,
+    };
     let mut results = if opts.results_csv {
         Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept)?)
     } else {
@@ -228,6 +246,9 @@ pub fn run(
     let mut done = 0usize;
     let n = evaluator.run(&mut source, opts.chunk_poses, |chunk| {
         arrays.write(&chunk)?;
+        if let Some(j) = joint.as_mut() {
+            arrays.write_joint(&j.evaluate(chunk.poses, chunk.batch.n_poses)?)?;
+        }
         if let Some(r) = results.as_mut() {
             r.write(&chunk)?;
         }
@@ -287,6 +308,7 @@ pub fn run(
         scale,
         plots: &plots,
         files: &files,
+        rhythm: evaluator.rhythm_stats(),
     }
     .to_json();
     let summary_path = out.join("summary.json");

@@ -17,10 +17,20 @@ fn k2() -> Model {
     file::k2_shoulder().expect("the embedded K2 model loads")
 }
 
+/// The poses of K2's default sweep, completed as a sweep completes them (the rhythm).
 fn default_sweep(m: &Model) -> (Vec<f64>, usize) {
-    let mut source = PoseSource::Grid(Grid::new(m, m.sweep.clone()));
+    grid_poses(m, m.sweep.clone())
+}
+
+/// The poses of a grid over `axes`, completed by the pose rule.
+fn grid_poses(m: &Model, axes: Vec<musclewrap::model::GridAxis>) -> (Vec<f64>, usize) {
+    let rule = musclewrap::kinematics::PoseRule::new(m, &axes.iter().map(|a| a.coordinate).collect::<Vec<_>>());
+    let mut source = PoseSource::Grid(Grid::new(m, axes));
     let mut poses = Vec::new();
     let n = source.next_chunk(m.coordinates.len(), usize::MAX, &mut poses).unwrap();
+    for q in poses.chunks_exact_mut(m.coordinates.len()) {
+        musclewrap::kinematics::complete_pose(m, &rule, q);
+    }
     (poses, n)
 }
 
@@ -46,11 +56,13 @@ fn k2_has_the_line_counts_and_the_default_sweep() {
     ] {
         assert!(count(name) >= 1, "{name}");
     }
-    // The default sweep: glenohumeral elevation only, clear of the Y-X-Y gimbal lock at 0°.
+    // The default sweep: thoracohumeral elevation by the rhythm, 5° to 120° in the plane 35°.
     assert_eq!(m.sweep.len(), 1);
-    assert_eq!(m.coordinates[m.sweep[0].coordinate].name, "gh_elevation");
+    assert_eq!(m.coordinates[m.sweep[0].coordinate].name, "th_elevation");
+    let plane = m.coordinate("th_plane_of_elevation").unwrap();
+    assert_eq!(m.coordinates[plane].default.to_degrees().round(), 35.0);
     assert!(m.sweep[0].values().all(|v| v.to_degrees() >= 4.9));
-    assert!(m.sweep[0].len() > 50);
+    assert_eq!(m.sweep[0].len(), 116);
 }
 
 fn line_of(m: &Model, muscle: &str, which: &str) -> [Vec<f64>; 3] {
@@ -157,11 +169,13 @@ fn k2_table_1_muscles_wrap_over_the_default_sweep_and_none_is_inside() {
         w as f64 / t as f64
     };
     // Table 1: deltoid (sphere), rotator cuff (humeral head), pectoralis major, latissimus, teres
-    // major (humeral shaft). The pectoralis major counts as one muscle over its two parts.
+    // major (humeral shaft). The pectoralis major counts as one muscle over its two parts. The
+    // supraspinatus's line comes down onto the top of the head where Table 5 puts its insertion
+    // and does not reach the head (data/k2_shoulder.toml): it is straight over the sweep.
+    assert_eq!(frac(&["supraspinatus"]), 0.0);
     for group in [
         &["deltoid_clavicular"][..],
         &["deltoid_scapular"],
-        &["supraspinatus"],
         &["infraspinatus"],
         &["subscapularis"],
         &["pectoralis_major_thoracic", "pectoralis_major_clavicular"],

@@ -291,3 +291,74 @@ fn lift_off_moves_points_inside_an_ellipsoid_to_the_clearance_outside() {
     );
     assert!(e.contains("is on neither"), "{e}");
 }
+
+/// A coupler of several terms: the dependent coordinate is the sum of a function of each
+/// independent one (here linear in one, a spline in the other); a moment arm about each
+/// independent coordinate is −dL/dq with the dependent one following, as central differences
+/// of the length give it (1e-7 relative); the dependent coordinate's value is replaced.
+#[test]
+fn a_coupler_of_several_coordinates_follows_all_of_them() {
+    let text = r#"
+[model]
+name = "three hinges"
+units = "m"
+[[body]]
+name = "base"
+[[body]]
+name = "a"
+parent = "base"
+joint = { type = "hinge", centre = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q1", default = 0.0, min = -90.0, max = 90.0 } ]
+[[body]]
+name = "b"
+parent = "a"
+joint = { type = "hinge", centre = [0.0, -0.3, 0.0], axis = [1.0, 0.0, 0.0] }
+coordinates = [ { name = "q2", default = 0.0, min = -90.0, max = 90.0 } ]
+[[body]]
+name = "c"
+parent = "b"
+joint = { type = "hinge", centre = [0.0, -0.55, 0.0], axis = [0.0, 0.0, 1.0] }
+coordinates = [ { name = "q3", default = 0.0, min = -90.0, max = 90.0 } ]
+[[coupler]]
+name = "q3_follows"
+dependent = "q3"
+independent = ["q1", "q2"]
+function = [
+  { type = "linear", slope = 0.5, intercept = 0.1 },
+  { type = "spline", x = [-1.5, 0.0, 0.7, 1.5], y = [0.2, 0.0, -0.3, 0.1] },
+]
+[[muscle]]
+name = "across"
+origin = { body = "base", point = [0.05, 0.02, 0.03] }
+insertion = { body = "c", point = [0.04, -0.7, -0.02] }
+"#;
+    let m = file::from_str(text, "three.toml").unwrap();
+    let (q1, q2, q3) = (m.coordinate("q1").unwrap(), m.coordinate("q2").unwrap(), m.coordinate("q3").unwrap());
+    let k = &m.couplers[0];
+    let mut q = m.default_pose();
+    (q[q1], q[q2], q[q3]) = (0.4, -0.6, 9.0);
+    m.complete(&mut q);
+    let expected = 0.5 * 0.4 + 0.1 + k.terms[1].1.value(-0.6);
+    assert!((q[q3] - expected).abs() < 1e-15, "{} vs {expected}", q[q3]);
+    let line = &m.lines()[0];
+    let length = |q: &[f64]| musclewrap::evaluate::evaluate_line(&m, line, q, &body_frames(&m, q)).length;
+    let arms = musclewrap::evaluate::moment_arm::moment_arms(&m, line, &q, &body_frames(&m, &q), &[q1, q2]);
+    for (i, &c) in [q1, q2].iter().enumerate() {
+        let h = 1e-6;
+        let (mut plus, mut minus) = (q.clone(), q.clone());
+        plus[c] += h;
+        minus[c] -= h;
+        m.complete(&mut plus);
+        m.complete(&mut minus);
+        let fd = -(length(&plus) - length(&minus)) / (2.0 * h);
+        assert!(
+            (arms[i] - fd).abs() < 1e-7 * fd.abs().max(1e-3),
+            "about {}: {} vs {fd}",
+            m.coordinates[c].name,
+            arms[i]
+        );
+    }
+    let bad = text.replace(r#"independent = ["q1", "q2"]"#, r#"independent = ["q1"]"#);
+    let e = file::from_str(&bad, "three.toml").unwrap_err().to_string();
+    assert!(e.contains("2 function(s) for 1 independent coordinate(s)"), "{e}");
+}

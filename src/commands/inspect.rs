@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use super::load_model;
 use crate::error::{Error, Result};
+use crate::kinematics::{complete_pose, PoseRule};
 use crate::output::inspect::inspect;
 
 /// Arguments of `musclewrap inspect`.
@@ -22,6 +23,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<ExitCode> {
     let (model, _) = load_model(&args.model, Default::default())?;
     let mut q = model.default_pose();
+    let mut given = Vec::new();
     for s in &args.set {
         let bad = |m: &str| Error::Poses { source_name: "--set".into(), message: format!("{s}: {m}") };
         let (name, value) = s.split_once('=').ok_or_else(|| bad("expected NAME=DEGREES"))?;
@@ -29,8 +31,10 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         let v: f64 =
             value.trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| bad("not a finite number"))?;
         q[c] = model.coordinates[c].from_file(v);
+        given.push(c);
     }
-    model.complete(&mut q); // locked coordinates and couplers, as a sweep takes them
+    // Locked coordinates, the rhythm and the couplers, as a sweep takes them.
+    complete_pose(&model, &PoseRule::new(&model, &given), &mut q);
     let mut out = BufWriter::new(std::io::stdout().lock());
     for value in inspect(&model, &q) {
         writeln!(out, "{value}").map_err(|source| Error::Io { path: "stdout".into(), source })?;

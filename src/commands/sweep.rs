@@ -63,6 +63,11 @@ pub struct Args {
     /// that name them (a note each) instead of refusing the model.
     #[arg(long)]
     pub skip_unsupported: bool,
+    /// Also write joint_moment_arms.npy: moment arms about every joint coordinate as partial
+    /// derivatives (every other coordinate held), beside moment_arms.npy's about the swept
+    /// coordinates (total derivatives along a rhythm or a coupler).
+    #[arg(long)]
+    pub joint_moment_arms: bool,
 }
 
 /// Where `sweep` evaluates.
@@ -96,6 +101,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         chunk_poses: args.chunk.max(1),
         model_source: model_source.clone(),
         strict: args.strict,
+        joint_moment_arms: args.joint_moment_arms,
     };
     let mut progress = Progress::new(args.quiet);
     let report = crate::sweep::run(&model, input, &opts, &mut |e| progress.show(e))?;

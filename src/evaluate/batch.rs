@@ -1,6 +1,8 @@
 //! A batch's results: row-major (pose, line) arrays of lengths, status codes, flag bits and
 //! moment arms, as `lengths.npy`, `status.npy`, `flags.npy` and `moment_arms.npy` hold them.
 
+use crate::kinematics::rhythm::RhythmPose;
+
 /// Results of a batch: row-major (pose, line) arrays.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Batch {
@@ -44,4 +46,6 @@ pub struct Chunk<'a> {
     pub poses: &'a [f64],
     /// Results for every line.
     pub batch: Batch,
+    /// What the model's rhythm came to at each pose, where it ran (else empty).
+    pub rhythm: &'a [RhythmPose],
 }

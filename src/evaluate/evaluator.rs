@@ -4,16 +4,19 @@
 //! caller should know (a software adapter passed by, lines without a GPU kernel) it keeps as
 //! [`Evaluator::notes`].
 
+use rayon::prelude::*;
+
 use super::batch::{Batch, Chunk};
 use super::cpu::{self, CpuPlan};
 use super::gpu::full::FullRunner;
 use super::gpu::lean::LeanRunner;
 use super::gpu::{AdapterSummary, BackendChoice, Finished, GpuContext, LineOutputs};
-use super::moment_arm::moment_arms;
+use super::moment_arm::moment_arms_placed;
 use super::plan::Plan;
 use super::reference::evaluate_line;
 use crate::error::{Error, Result};
-use crate::kinematics::body_frames;
+use crate::kinematics::rhythm::RhythmPose;
+use crate::kinematics::{body_frames, complete_pose, place_obstacles, PoseRule};
 use crate::model::{Line, LineElement, Model};
 use crate::poses::PoseSource;
 
@@ -74,7 +77,40 @@ pub struct Evaluator<'m> {
     /// The other lines: the reference.
     on_reference: Vec<usize>,
     moments: Vec<usize>,
+    /// Moment arms as partial derivatives (joint moment arms) rather than total ones.
+    partial: bool,
+    /// How poses are completed: the coordinates the source gives.
+    rule: PoseRule,
+    /// What the rhythm came to over the poses so far.
+    rhythm: RhythmStats,
     notes: Vec<String>,
+}
+
+/// What a model's shoulder rhythm came to over the poses an [`Evaluator`] completed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RhythmStats {
+    /// Poses the rhythm computed.
+    pub poses: usize,
+    /// The largest distance of TS and of AI from its ellipsoid (the model's unit).
+    pub max_distance: [f64; 2],
+    /// The largest turn the contact gave the scapula away from the regression (degrees).
+    pub max_adjustment_degrees: f64,
+    /// Poses whose contact solve did not converge.
+    pub not_converged: usize,
+    /// The largest error of the kept ligament's length (the model's unit).
+    pub max_keep_error: f64,
+}
+
+impl RhythmStats {
+    fn add(&mut self, p: &RhythmPose) {
+        self.poses += 1;
+        for (m, d) in self.max_distance.iter_mut().zip(p.distances) {
+            *m = m.max(d);
+        }
+        self.max_adjustment_degrees = self.max_adjustment_degrees.max(p.adjustment.to_degrees());
+        self.not_converged += usize::from(!p.converged);
+        self.max_keep_error = self.max_keep_error.max(p.keep_error);
+    }
 }
 
 impl<'m> Evaluator<'m> {
@@ -98,6 +134,9 @@ impl<'m> Evaluator<'m> {
             cpu: CpuPlan::default(),
             on_reference: rest,
             moments: moments.to_vec(),
+            partial: false,
+            rule: PoseRule::new(model, moments),
+            rhythm: RhythmStats::default(),
             notes: Vec::new(),
         };
         let ctx = match choice {
@@ -178,6 +217,34 @@ impl<'m> Evaluator<'m> {
         )
     }
 
+    /// Poses are completed as a source giving the coordinates `given` has them
+    /// ([`complete_pose`]); by default, as one giving the moment-arm coordinates.
+    pub fn with_given(mut self, given: &[usize]) -> Self {
+        self.rule = PoseRule::new(self.model, given);
+        self
+    }
+
+    /// Moment arms as partial derivatives, −∂L/∂q with every other coordinate held (a
+    /// rhythm's driver: 0), rather than total ones along couplers and the rhythm.
+    pub fn with_partial_moment_arms(mut self) -> Self {
+        self.partial = true;
+        if let Some(GpuPart { runner: Runner::Full(r), .. }) = self.gpu.as_mut() {
+            r.set_partial(true);
+        }
+        self
+    }
+
+    /// Whether the model's rhythm computes its coordinates at every pose (the poses give a
+    /// driver).
+    pub fn drives_rhythm(&self) -> bool {
+        self.rule.drives()
+    }
+
+    /// What the model's rhythm came to over the poses so far (`None` where it never ran).
+    pub fn rhythm_stats(&self) -> Option<RhythmStats> {
+        (self.rhythm.poses > 0).then_some(self.rhythm)
+    }
+
     /// What the caller should know about where the lines run, one sentence each.
     pub fn notes(&self) -> &[String] {
         &self.notes
@@ -226,7 +293,7 @@ impl<'m> Evaluator<'m> {
 
     /// Evaluates every pose of `source`, chunk by chunk (at most `chunk_poses` poses each), and
     /// hands each chunk to `sink` in order, each pose first made what the model allows
-    /// ([`Model::complete`]). On the GPU two chunks are in flight: one computes
+    /// ([`complete_pose`]; the chunk's poses are the completed ones). On the GPU two chunks are in flight: one computes
     /// while the CPU lines of the previous one are evaluated and its results read back.
     /// Returns the number of poses.
     pub fn run(
@@ -238,29 +305,39 @@ impl<'m> Evaluator<'m> {
         let chunk_poses = self.chunk_poses(chunk_poses);
         let n = self.model.coordinates.len();
         let mut next_first = 0;
-        let mut in_flight: std::collections::VecDeque<(usize, usize, Vec<f64>)> = Default::default();
+        let mut in_flight: std::collections::VecDeque<(usize, usize, Vec<f64>, Vec<RhythmPose>)> = Default::default();
         loop {
             let mut poses = Vec::with_capacity(chunk_poses * n);
             let got = source.next_chunk(n, chunk_poses, &mut poses)?;
-            if self.model.constrains_poses() && n > 0 {
-                // Locked coordinates at their defaults, couplers' dependents following theirs.
-                poses.chunks_exact_mut(n).for_each(|q| self.model.complete(q));
+            let mut rhythm = Vec::new();
+            if self.rule.completes(self.model) && n > 0 {
+                // Locked coordinates at their defaults, the rhythm, couplers' dependents; the
+                // poses in parallel (the rhythm's solves take tens of microseconds a pose).
+                let (model, rule) = (self.model, &self.rule);
+                rhythm = poses
+                    .par_chunks_exact_mut(n)
+                    .map(|q| complete_pose(model, rule, q))
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .flatten()
+                    .collect();
+                rhythm.iter().for_each(|p| self.rhythm.add(p));
             }
             if got > 0 {
                 if self.gpu.is_some() {
                     self.start_chunk(&poses, got)?;
-                    in_flight.push_back((next_first, got, poses));
+                    in_flight.push_back((next_first, got, poses, rhythm));
                 } else {
                     let batch = self.evaluate_on_cpu(&poses, got);
-                    sink(Chunk { first_pose: next_first, poses: &poses, batch })?;
+                    sink(Chunk { first_pose: next_first, poses: &poses, batch, rhythm: &rhythm })?;
                 }
                 next_first += got;
             }
             let drain = got == 0 || in_flight.len() == 2;
             if drain {
-                if let Some((first, count, poses)) = in_flight.pop_front() {
+                if let Some((first, count, poses, rhythm)) = in_flight.pop_front() {
                     let batch = self.finish_chunk(&poses, count)?;
-                    sink(Chunk { first_pose: first, poses: &poses, batch })?;
+                    sink(Chunk { first_pose: first, poses: &poses, batch, rhythm: &rhythm })?;
                 }
             }
             if got == 0 && in_flight.is_empty() {
@@ -294,7 +371,8 @@ impl<'m> Evaluator<'m> {
     /// A chunk on the CPU alone.
     fn evaluate_on_cpu(&self, poses: &[f64], n_poses: usize) -> Batch {
         let mut batch = Batch::zeros(n_poses, self.lines.len(), self.moments.len());
-        cpu::fill(self.model, &self.lines, &self.cpu, &self.on_reference, poses, &self.moments, &mut batch);
+        let about = cpu::About { coordinates: &self.moments, partial: self.partial };
+        cpu::fill(self.model, &self.lines, &self.cpu, &self.on_reference, poses, about, &mut batch);
         batch
     }
 
@@ -337,7 +415,10 @@ impl<'m> Evaluator<'m> {
             let i = k * n_lines + l;
             (batch.lengths[i], batch.status[i], batch.flags[i]) = (r.length, r.status.code(), r.flags);
             if m > 0 {
-                let arms = moment_arms(model, &self.lines[l], q, &frames, &self.moments);
+                let about = cpu::About { coordinates: &self.moments, partial: self.partial };
+                let placed = place_obstacles(model, &frames);
+                let motions = about.motions(model, q, &frames);
+                let arms = moment_arms_placed(model, &self.lines[l], q, &frames, &placed, &motions, &self.moments);
                 batch.moment_arms[i * m..(i + 1) * m].copy_from_slice(&arms);
             }
         }

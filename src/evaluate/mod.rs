@@ -20,5 +20,5 @@ pub mod plan;
 pub mod reference;
 
 pub use batch::{Batch, Chunk};
-pub use evaluator::{DeviceChoice, Evaluator, SOFTWARE_CHUNK_EVALUATIONS};
+pub use evaluator::{DeviceChoice, Evaluator, RhythmStats, SOFTWARE_CHUNK_EVALUATIONS};
 pub use reference::{evaluate_line, evaluate_line_placed, line_path, LineResult, PathPoint};

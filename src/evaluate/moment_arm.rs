@@ -55,7 +55,7 @@ fn point_bodies(model: &Model, obstacle: usize, w: &WrapResult, p_body: usize, s
 /// Analytic moment arms of `line` at pose `q` about each coordinate in `coordinates`.
 pub fn moment_arms(model: &Model, line: &Line, q: &[f64], frames: &[Frame], coordinates: &[usize]) -> Vec<f64> {
     let placed = place_obstacles(model, frames);
-    moment_arms_placed(model, line, q, frames, &placed, &coordinate_motions(model, q, frames), coordinates)
+    moment_arms_placed(model, line, q, frames, &placed, &coordinate_motions(model, q, frames, coordinates), coordinates)
 }
 
 /// [`moment_arms`] with the pose's obstacles placed ([`place_obstacles`]) and coordinate motions
@@ -70,16 +70,14 @@ pub fn moment_arms_placed(
     coordinates: &[usize],
 ) -> Vec<f64> {
     let mut dl = vec![0.0; coordinates.len()];
-    // The velocity of a point of the path under coordinate c: its body's, and for a point that
-    // moves in its body, its own drift there too.
-    let point_velocity = |m: &CoordinateMotion, c: usize, x: &Vector3<f64>, body: usize, moving: Option<u32>| {
+    // The velocity of a point of the path under a coordinate's motion m: its body's, and for a
+    // point that moves in its body, its own drift there too (at the rate of each coordinate m
+    // moves).
+    let point_velocity = |m: &CoordinateMotion, x: &Vector3<f64>, body: usize, moving: Option<u32>| {
         let v = velocity(model, m, body, x);
         match moving.map(|i| &line.elements[i as usize]) {
             Some(LineElement::Point(LinePoint { moving: Some(mp), .. })) => {
-                let rate = match m.coupled {
-                    None => mp.rate(q, c),
-                    Some((other, f, _)) => mp.rate(q, c) + mp.rate(q, other) * f,
-                };
+                let rate = m.parts.iter().fold(Vector3::zeros(), |r, &(j, f, _)| r + mp.rate(q, j) * f);
                 v + frames[body].axes * rate
             }
             _ => v,
@@ -94,7 +92,7 @@ pub fn moment_arms_placed(
         let u = d / n;
         for (k, &c) in coordinates.iter().enumerate() {
             let m = &motions[c];
-            dl[k] += u.dot(&(point_velocity(m, c, b.0, b.1, b.2) - point_velocity(m, c, a.0, a.1, a.2)));
+            dl[k] += u.dot(&(point_velocity(m, b.0, b.1, b.2) - point_velocity(m, a.0, a.1, a.2)));
         }
     };
     if !line.wraps.is_empty() {

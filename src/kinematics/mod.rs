@@ -3,18 +3,22 @@
 //! below it ([`motion`]); and from the frames, every obstacle and every line's pieces in the
 //! root frame ([`pieces`]).
 
+pub mod euler;
 pub mod motion;
 pub mod pieces;
+mod pose;
+pub mod rhythm;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::frame::Frame;
 use crate::model::{Joint, Model, SpatialJoint};
 
-pub use motion::{coordinate_motions, moves_with, CoordinateMotion, JointMotion};
+pub use motion::{coordinate_motions, moves_with, own_motions, CoordinateMotion, JointMotion};
 pub use pieces::{
     bounding_points_in_obstacle_frames, line_pieces, place_obstacle, place_obstacles, visit_pieces, Anchor, LinePiece,
 };
+pub use pose::{complete_pose, PoseRule};
 
 /// The rotation R(q) of a joint at pose `q` (radians, all of the model's coordinates); for an
 /// OpenSim joint, the rotation of its child frame C in its parent frame F.

@@ -3,22 +3,28 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use super::rhythm::driver_rates;
 use super::{spatial_rotation, spatial_translation};
 use crate::frame::Frame;
 use crate::model::{Joint, Model, SpatialJoint};
 
-/// The instantaneous motion one joint gets from a coordinate, per unit rate of the coordinate:
-/// the bodies from `body` down turn about `axis` through `centre` at the axis's length and
-/// drift at `linear`, all in the root frame. A point x of such a body moves at
-/// axis × (x − centre) + linear. A coordinate tied to another by a coupler moves that one's
-/// joint too, at the rate the coupling gives (`coupled`).
-#[derive(Clone, Copy, Debug)]
+/// The instantaneous motion of the model per unit rate of a coordinate: the joints it moves,
+/// each a [`JointMotion`]. Its own joint first (none for a rhythm's driver, which no joint
+/// takes); a coordinate tied to another by a coupler moves that one's joint too, at the rate
+/// the coupling gives; a rhythm's driver moves every joint the rhythm drives, at the rhythm's
+/// rates (moment arms about it are total derivatives along the rhythm).
+#[derive(Clone, Debug)]
 pub struct CoordinateMotion {
-    /// The coordinate's own joint's part of it.
-    pub own: JointMotion,
-    /// For a coordinate tied to another by a coupler: that coordinate, its rate per unit rate
-    /// of this one, and its own joint's motion at that rate.
-    pub coupled: Option<(usize, f64, JointMotion)>,
+    /// Every coordinate it moves: its index, its rate per unit rate of this one, and its own
+    /// joint's motion at that rate; this coordinate's own joint (rate 1) first where it has one.
+    pub parts: Vec<(usize, f64, JointMotion)>,
+}
+
+impl CoordinateMotion {
+    /// Whether it moves any joint but its own (a coupler's, a rhythm's).
+    pub fn is_coupled(&self) -> bool {
+        self.parts.len() > 1
+    }
 }
 
 /// One joint's part of a [`CoordinateMotion`].
@@ -49,25 +55,52 @@ impl JointMotion {
     }
 }
 
-/// The motion of every coordinate at pose `q` (body frames `frames`), couplers included: the
-/// independent coordinate of a coupler dependent = f(independent) also moves the dependent
-/// one's joint at f′ times its rate, and the dependent one, along the coupling, the
-/// independent one's at 1/f′ (OpenSim's moment arms take both along the constraint).
-pub fn coordinate_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
+/// The motion of every coordinate at pose `q` (body frames `frames`), couplers and the
+/// rhythm included: an independent coordinate of a coupler dependent = Σ fᵢ(qᵢ) also moves the
+/// dependent one's joint at fᵢ′ times its rate, and the dependent one of a coupler of one term,
+/// along the coupling, the independent one's at 1/f′ (OpenSim's moment arms take both along
+/// the constraint); a rhythm's driver among `about` moves the joints the rhythm drives at its
+/// rates there ([`driver_rates`]: the rhythm is evaluated six times more, so only for drivers
+/// asked about). Joint moment arms, the partial derivatives, take [`joint_motions`].
+pub fn coordinate_motions(model: &Model, q: &[f64], frames: &[Frame], about: &[usize]) -> Vec<CoordinateMotion> {
     let own = joint_motions(model, q, frames);
-    let mut out: Vec<CoordinateMotion> = own.iter().map(|&m| CoordinateMotion { own: m, coupled: None }).collect();
+    let mut out: Vec<CoordinateMotion> = own
+        .iter()
+        .enumerate()
+        .map(|(c, &m)| CoordinateMotion { parts: if model.is_driver(c) { Vec::new() } else { vec![(c, 1.0, m)] } })
+        .collect();
     for k in &model.couplers {
-        let slope = k.function.derivative(q[k.independent]);
-        out[k.independent].coupled = Some((k.dependent, slope, own[k.dependent].times(slope)));
-        if slope != 0.0 {
-            out[k.dependent].coupled = Some((k.independent, 1.0 / slope, own[k.independent].times(1.0 / slope)));
+        for (i, f) in &k.terms {
+            let slope = f.derivative(q[*i]);
+            out[*i].parts.push((k.dependent, slope, own[k.dependent].times(slope)));
+            if slope != 0.0 && k.terms.len() == 1 {
+                out[k.dependent].parts.push((*i, 1.0 / slope, own[*i].times(1.0 / slope)));
+            }
+        }
+    }
+    if let Some(r) = model.rhythm.as_ref().filter(|r| r.drivers.iter().any(|d| about.contains(d))) {
+        let rates = driver_rates(model, r, q);
+        for (k, &d) in r.drivers.iter().enumerate() {
+            for (j, &c) in r.driven.iter().enumerate() {
+                out[d].parts.push((c, rates[j][k], own[c].times(rates[j][k])));
+            }
         }
     }
     out
 }
 
+/// Each coordinate's motion of its own joint alone (a driver's: none): the motions of
+/// partial derivatives, every other coordinate held.
+pub fn own_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
+    joint_motions(model, q, frames)
+        .into_iter()
+        .enumerate()
+        .map(|(c, m)| CoordinateMotion { parts: if model.is_driver(c) { Vec::new() } else { vec![(c, 1.0, m)] } })
+        .collect()
+}
+
 /// Each coordinate's motion of its own joint.
-fn joint_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<JointMotion> {
+pub fn joint_motions(model: &Model, q: &[f64], frames: &[Frame]) -> Vec<JointMotion> {
     let mut out = vec![JointMotion::NONE; model.coordinates.len()];
     for (b, body) in model.bodies.iter().enumerate() {
         let Some(parent) = body.parent else { continue };
@@ -145,11 +178,7 @@ pub fn moves_with(model: &Model, mut body: usize, ancestor: usize) -> bool {
 /// The velocity of the point `x` (root frame) fixed on `body` under the coordinate motion `m`,
 /// per unit rate of the coordinate.
 pub fn velocity(model: &Model, m: &CoordinateMotion, body: usize, x: &Vector3<f64>) -> Vector3<f64> {
-    let v = joint_velocity(model, &m.own, body, x);
-    match &m.coupled {
-        None => v,
-        Some((_, _, other)) => v + joint_velocity(model, other, body, x),
-    }
+    m.parts.iter().fold(Vector3::zeros(), |v, (_, _, part)| v + joint_velocity(model, part, body, x))
 }
 
 fn joint_velocity(model: &Model, m: &JointMotion, body: usize, x: &Vector3<f64>) -> Vector3<f64> {

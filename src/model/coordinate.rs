@@ -3,19 +3,32 @@
 
 use super::{Function, Units};
 
-/// A coordinate that follows another: `dependent` = f(`independent`) at every pose (OpenSim's
-/// CoordinateCouplerConstraint). A pose's value of the dependent coordinate is replaced by it,
-/// and a moment arm about either coordinate is taken along the coupling, as OpenSim's is.
+/// A coordinate that follows others: `dependent` = Σ fᵢ(qᵢ) over its terms at every pose
+/// (OpenSim's CoordinateCouplerConstraint has one term; several make it linear, polynomial or
+/// tabulated in several coordinates, each term a function of one). A pose's value of the
+/// dependent coordinate is replaced by it, and a moment arm about an independent coordinate is
+/// taken along the coupling, as OpenSim's is (about the dependent one too, where it follows a
+/// single coordinate).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coupler {
     /// Its name.
     pub name: String,
     /// The coordinate set (index into [`Model::coordinates`]).
     pub dependent: usize,
-    /// The coordinate it follows.
-    pub independent: usize,
-    /// dependent = function(independent).
-    pub function: Function,
+    /// The coordinates it follows, each with its function.
+    pub terms: Vec<(usize, Function)>,
+}
+
+impl Coupler {
+    /// The dependent coordinate's value at pose `q`.
+    pub fn value(&self, q: &[f64]) -> f64 {
+        self.terms.iter().map(|(c, f)| f.value(q[*c])).sum()
+    }
+
+    /// Whether it follows coordinate `c`.
+    pub fn follows(&self, c: usize) -> bool {
+        self.terms.iter().any(|(i, _)| *i == c)
+    }
 }
 
 /// A named joint coordinate (radians inside the model).

@@ -12,12 +12,14 @@ pub mod line;
 mod muscle;
 mod obstacle;
 pub mod osim;
+pub mod rhythm;
 
 pub use coordinate::{Coordinate, CoordinateKind, Coupler, GridAxis};
 pub use function::Function;
 pub use joint::{Axis, Joint, SpatialJoint, TransformAxis};
 pub use muscle::{Attachment, LiftOff, MovingAxis, MovingPoint, Muscle, PathElement, PathWrap};
 pub use obstacle::{Obstacle, ObstacleShape};
+pub use rhythm::Rhythm;
 
 pub use crate::numeric::polynomial;
 pub use line::{Line, LineElement, LinePoint};
@@ -78,6 +80,9 @@ pub struct Model {
     pub sweep: Vec<GridAxis>,
     /// Coordinates that follow others (OpenSim's CoordinateCouplerConstraint).
     pub couplers: Vec<Coupler>,
+    /// A shoulder rhythm: driver coordinates from which the girdle's and the humerus's joint
+    /// coordinates follow.
+    pub rhythm: Option<Rhythm>,
 }
 
 /// A rigid body.
@@ -92,6 +97,12 @@ pub struct Body {
 }
 
 impl Model {
+    /// Whether coordinate `c` is a rhythm's driver (no joint takes it; the rhythm moves the
+    /// joints from it).
+    pub fn is_driver(&self, c: usize) -> bool {
+        self.rhythm.as_ref().is_some_and(|r| r.drivers.contains(&c))
+    }
+
     /// Index of a coordinate by name.
     pub fn coordinate(&self, name: &str) -> Option<usize> {
         self.coordinates.iter().position(|c| c.name == name)
@@ -114,7 +125,7 @@ impl Model {
             }
         }
         for k in &self.couplers {
-            q[k.dependent] = k.function.value(q[k.independent]);
+            q[k.dependent] = k.value(q);
         }
     }
 

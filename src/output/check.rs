@@ -161,7 +161,7 @@ mod tests {
         let mut batch = Batch::zeros(1, lines.len(), 0);
         batch.lengths.fill(f64::NAN);
         let mut check = Check::new(10);
-        check.offer(&Chunk { first_pose: 0, poses: &pose, batch });
+        check.offer(&Chunk { first_pose: 0, poses: &pose, batch, rhythm: &[] });
         let stats = check.finish(&model, &lines, &[0], model_scale(&model));
         assert_eq!(stats.failures, lines.len().min(10));
         assert!(stats.examples[0].contains("length NaN"), "{:?}", stats.examples);

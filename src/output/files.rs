@@ -58,8 +58,17 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
 }
 
 /// The fixed output names of a sweep.
-const OUTPUTS: [&str; 7] =
-    ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy", "lines.csv", "results.csv"];
+const OUTPUTS: [&str; 9] = [
+    "lengths.npy",
+    "status.npy",
+    "flags.npy",
+    "moment_arms.npy",
+    "poses.npy",
+    "rhythm.npy",
+    "joint_moment_arms.npy",
+    "lines.csv",
+    "results.csv",
+];
 
 /// Removes an earlier run's files from `out`: its `summary.json` first (so that an interrupted
 /// clean-up never leaves a summary over foreign files), then everything it listed, the fixed

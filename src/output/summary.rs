@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use serde_json::{json, Value};
 
 use super::check::CheckStats;
+use crate::evaluate::RhythmStats;
 use crate::model::{GridAxis, Line, Model};
 
 /// Seconds per stage of a sweep.
@@ -53,9 +54,52 @@ pub struct SweepSummary<'a> {
     pub plots: &'a str,
     /// The files written.
     pub files: &'a [PathBuf],
+    /// What the model's rhythm came to, where it ran.
+    pub rhythm: Option<RhythmStats>,
+}
+
+/// What a moment arm about coordinate `c` is, as summary.json says it.
+fn moment_arm_kind(model: &Model, c: usize) -> &'static str {
+    if model.is_driver(c) {
+        "total: -dL/dq with the coordinates the rhythm drives moving along it"
+    } else if model.couplers.iter().any(|k| k.follows(c) || (k.dependent == c && k.terms.len() == 1)) {
+        "along the coupler: -dL/dq with the coupled coordinate moving with it"
+    } else {
+        "partial: -dL/dq with every other coordinate held"
+    }
 }
 
 impl SweepSummary<'_> {
+    /// The rhythm: what drives what, and whether it ran.
+    fn rhythm_json(&self) -> Value {
+        let Some(r) = &self.model.rhythm else { return Value::Null };
+        let names = |cs: &[usize]| cs.iter().map(|&c| self.model.coordinates[c].name.clone()).collect::<Vec<_>>();
+        let stats = self.rhythm.unwrap_or_default();
+        json!({
+            "name": r.name,
+            "drivers": names(&r.drivers),
+            "driven": names(&r.driven),
+            "applied": stats.poses > 0,
+            "poses": stats.poses,
+            "max_scapula_adjustment_degrees": stats.max_adjustment_degrees,
+            "contact_not_converged": stats.not_converged,
+            "kept_line": r.keep.name,
+            "kept_line_max_length_error": stats.max_keep_error,
+        })
+    }
+
+    /// The rhythm's contact constraints: each point's largest distance from its ellipsoid.
+    fn constraints_json(&self) -> Value {
+        let (Some(r), Some(stats)) = (&self.model.rhythm, self.rhythm) else { return json!([]) };
+        let Some(c) = &r.contact else { return json!([]) };
+        json!(c
+            .points
+            .iter()
+            .zip(stats.max_distance)
+            .map(|((name, _), d)| json!({"name": format!("{name} on {}", c.ellipsoid), "max_distance": d}))
+            .collect::<Vec<_>>())
+    }
+
     /// The summary as JSON.
     pub fn to_json(&self) -> Value {
         let (model, lines, on_gpu) = (self.model, self.lines, self.on_gpu);
@@ -93,6 +137,9 @@ impl SweepSummary<'_> {
             "moment_arm_units": format!("{} per radian", model.units.as_str()),
             "coordinates": model.coordinates.iter().map(|c| json!({"name": c.name, "unit": c.file_unit(model.units), "default": c.to_file(c.default), "min": c.to_file(c.min), "max": c.to_file(c.max), "clamped": c.clamped, "locked": c.locked})).collect::<Vec<_>>(),
             "swept": self.swept.iter().map(|&c| model.coordinates[c].name.clone()).collect::<Vec<_>>(),
+            "moment_arms": self.swept.iter().map(|&c| json!({"coordinate": model.coordinates[c].name, "derivative": moment_arm_kind(model, c)})).collect::<Vec<_>>(),
+            "rhythm": self.rhythm_json(),
+            "constraints": self.constraints_json(),
             "grid": grid,
             "counts": {"poses": self.poses, "lines": lines.len(), "muscles": model.muscles.len(), "evaluations": evaluations},
             "adapter": self.adapter,

@@ -131,3 +131,31 @@ pub fn run_all(
     assert_eq!(ev.gpu_fallbacks(), 0, "GPU results evaluated again on the CPU");
     Run { lengths, status, flags, poses, arms, on_gpu: ev.on_gpu(), chunks }
 }
+
+/// A minimal .npy reader for the tests: dtype string, shape, values as f64.
+pub fn read_npy(path: &std::path::Path) -> (String, Vec<usize>, Vec<f64>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00", "{}", path.display());
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    let descr = header.split("'descr': '").nth(1).unwrap().split('\'').next().unwrap().to_string();
+    let shape: Vec<usize> = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap()
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    let data = &bytes[10 + len..];
+    let values: Vec<f64> = match descr.as_str() {
+        "<f8" => data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
+        "<f4" => data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+        "|u1" => data.iter().map(|&b| b as f64).collect(),
+        other => panic!("dtype {other}"),
+    };
+    assert_eq!(values.len(), shape.iter().product::<usize>(), "{}", path.display());
+    (descr, shape, values)
+}

@@ -14,7 +14,7 @@ use super::moment_arm::moment_arms_placed;
 use super::plan::{FrameTable, Plan, WrapKind};
 use super::reference::evaluate_line_placed;
 use crate::frame::Frame;
-use crate::kinematics::{coordinate_motions, place_obstacles, FrameCache};
+use crate::kinematics::{coordinate_motions, own_motions, place_obstacles, CoordinateMotion, FrameCache};
 use crate::model::{Line, Model};
 use kernels::{cylinder_lengths, place, sphere_lengths, Endpoints, Lengths};
 
@@ -236,8 +236,33 @@ fn hand_over(run: &Run, out: &Lengths, length: &mut [f64], status: &mut [u8], fl
 pub fn evaluate_reference(model: &Model, lines: &[Line], poses: &[f64], n_poses: usize, moments: &[usize]) -> Batch {
     let mut batch = Batch::zeros(n_poses, lines.len(), moments.len());
     let all: Vec<usize> = (0..lines.len()).collect();
-    fill(model, lines, &CpuPlan::default(), &all, poses, moments, &mut batch);
+    fill(model, lines, &CpuPlan::default(), &all, poses, About::total(moments), &mut batch);
     batch
+}
+
+/// The coordinates moment arms are taken about, and how: total derivatives (a coupler's and a
+/// rhythm's coordinates moving along), or partial ones (every other coordinate held).
+#[derive(Clone, Copy, Debug)]
+pub struct About<'a> {
+    /// The coordinates.
+    pub coordinates: &'a [usize],
+    /// Partial derivatives rather than total ones.
+    pub partial: bool,
+}
+
+impl<'a> About<'a> {
+    /// Total derivatives about `coordinates`.
+    pub fn total(coordinates: &'a [usize]) -> About<'a> {
+        About { coordinates, partial: false }
+    }
+
+    /// The coordinates' motions at a pose.
+    pub fn motions(&self, model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
+        match self.partial {
+            true => own_motions(model, q, frames),
+            false => coordinate_motions(model, q, frames, self.coordinates),
+        }
+    }
 }
 
 /// Evaluates the lines of `plan` on the kernels and the lines `which` on the CPU reference into
@@ -249,9 +274,10 @@ pub fn fill(
     plan: &CpuPlan,
     which: &[usize],
     poses: &[f64],
-    moments: &[usize],
+    about: About<'_>,
     batch: &mut Batch,
 ) {
+    let moments = about.coordinates;
     if (which.is_empty() && plan.is_empty()) || batch.n_poses == 0 {
         return;
     }
@@ -278,7 +304,7 @@ pub fn fill(
                     return;
                 }
                 let placed = place_obstacles(model, frames);
-                let motions = if m > 0 { coordinate_motions(model, q, frames) } else { Vec::new() };
+                let motions = if m > 0 { about.motions(model, q, frames) } else { Vec::new() };
                 for &l in which.iter().chain(&overflowed) {
                     let r = evaluate_line_placed(model, &lines[l], q, frames, &placed);
                     (lengths[l], status[l], flags[l]) = (r.length, r.status.code(), r.flags);

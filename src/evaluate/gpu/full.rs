@@ -5,6 +5,7 @@
 //! read back. The evaluator takes it when moment arms are wanted, the lean kernel
 //! ([`super::lean`]) otherwise.
 
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
@@ -15,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::evaluate::batch::Batch;
 use crate::evaluate::plan::{Plan, PlannedLine};
 use crate::frame::Frame;
-use crate::kinematics::{coordinate_motions, moves_with, FrameCache};
+use crate::kinematics::{coordinate_motions, moves_with, own_motions, CoordinateMotion, FrameCache};
 use crate::model::Model;
 
 /// The GPU description of a planned line: its points and its wrap.
@@ -63,6 +64,8 @@ pub struct FullRunner {
     n_bodies: usize,
     max_poses: usize,
     moment_coordinates: Vec<usize>,
+    /// Moment arms as partial derivatives (each coordinate's own joint alone).
+    partial: bool,
     /// The body frames and coordinate motions of the chunk being started, kept between chunks.
     frames: Vec<GpuFrame>,
     motions: Vec<GpuMotion>,
@@ -83,14 +86,6 @@ impl FullRunner {
         if n_m > MAX_MOMENTS {
             return Err(Error::Gpu(format!("moment arms about {n_m} coordinates (the kernel takes {MAX_MOMENTS})")));
         }
-        if let Some(k) =
-            model.couplers.iter().find(|k| moment_coordinates.iter().any(|&c| c == k.dependent || c == k.independent))
-        {
-            return Err(Error::Gpu(format!(
-                "moment arms about the coupled coordinates of {} (the kernel takes each coordinate's own joint only)",
-                k.name
-            )));
-        }
         let (n_lines, n_bodies) = (plan.lines.len(), model.bodies.len());
         let binding = ctx.max_storage_binding();
         if (n_lines.max(1) as u64) * 32 > binding {
@@ -98,7 +93,7 @@ impl FullRunner {
         }
         let per_pose_out = (n_lines.max(1) * (4 * n_m).max(4)) as u64;
         let per_pose_in =
-            (n_bodies * std::mem::size_of::<GpuFrame>()).max(n_m * std::mem::size_of::<GpuMotion>()) as u64;
+            (n_bodies * std::mem::size_of::<GpuFrame>()).max(n_m * n_bodies * std::mem::size_of::<GpuMotion>()) as u64;
         let by_binding = (binding / per_pose_out.max(per_pose_in)).max(1) as usize;
         let by_dispatch =
             (ctx.limits.max_compute_workgroups_per_dimension as usize).pow(2).saturating_mul(64) / n_lines.max(1);
@@ -118,6 +113,7 @@ impl FullRunner {
             n_bodies,
             max_poses,
             moment_coordinates: moment_coordinates.to_vec(),
+            partial: false,
             frames: Vec::new(),
             motions: Vec::new(),
         })
@@ -125,13 +121,15 @@ impl FullRunner {
 
     /// The buffers that stay on the GPU: the lines, their points and the bodies' masks.
     fn resident(ctx: &GpuContext, model: &Model, plan: &Plan, moment_coordinates: &[usize]) -> Resident {
-        // Bit k of a body's mask: moment coordinate k moves it.
+        // Bit k of a body's mask: moment coordinate k moves it (a joint above it among the
+        // joints the coordinate moves: its own, a coupler's, a rhythm's).
+        let moved = moved_joints(model, moment_coordinates);
         let masks: Vec<u32> = (0..model.bodies.len())
             .map(|b| {
-                moment_coordinates
+                moved
                     .iter()
                     .enumerate()
-                    .filter(|(_, &c)| moves_with(model, b, model.coordinates[c].body))
+                    .filter(|(_, joints)| joints.iter().any(|&j| moves_with(model, b, j)))
                     .fold(0u32, |m, (k, _)| m | (1 << k))
             })
             .collect();
@@ -190,7 +188,7 @@ impl FullRunner {
         let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let params = buffer("params", 16, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
         let bodies = buffer("bodies", max_poses as u64 * per_pose_in, input);
-        let motions = buffer("motions", (max_poses * n_m * std::mem::size_of::<GpuMotion>()) as u64, input);
+        let motions = buffer("motions", max_poses as u64 * per_pose_in, input);
         let (length, status, moments) = (
             buffer("lengths", evals * 4, out),
             buffer("status", evals * 4, out),
@@ -219,6 +217,11 @@ impl FullRunner {
         Slot { params, bodies, motions, length, status, moments, read_length, read_status, read_moments, bind }
     }
 
+    /// Moment arms as partial derivatives (each coordinate's own joint alone) or total ones.
+    pub fn set_partial(&mut self, partial: bool) {
+        self.partial = partial;
+    }
+
     /// The most poses one chunk takes.
     pub fn max_poses(&self) -> usize {
         self.max_poses
@@ -238,29 +241,35 @@ impl FullRunner {
             )));
         }
         self.slots.free()?;
-        let (per_pose, moments) = (self.n_bodies, &self.moment_coordinates);
+        let (per_pose, moments, partial) = (self.n_bodies, &self.moment_coordinates, self.partial);
         let n_m = moments.len();
         self.frames.resize(n_poses * per_pose, GpuFrame::default());
-        self.motions.resize(n_poses * n_m, GpuMotion::default());
+        self.motions.resize(n_poses * n_m * per_pose, GpuMotion::default());
         let mut none = vec![GpuMotion::default(); n_poses];
         let motions: &mut [GpuMotion] = if n_m > 0 { &mut self.motions } else { &mut none };
-        self.frames.par_chunks_mut(per_pose.max(1)).zip(motions.par_chunks_mut(n_m.max(1))).enumerate().for_each_init(
-            FrameCache::default,
-            |cache, (k, (frames_out, motions_out))| {
+        let per_pose_motions = (n_m * per_pose).max(1);
+        self.frames
+            .par_chunks_mut(per_pose.max(1))
+            .zip(motions.par_chunks_mut(per_pose_motions))
+            .enumerate()
+            .for_each_init(FrameCache::default, |cache, (k, (frames_out, motions_out))| {
                 let q = &poses[k * n..(k + 1) * n];
                 let frames: &[Frame] = cache.frames(model, q);
                 for (o, f) in frames_out.iter_mut().zip(frames) {
                     *o = GpuFrame::from(f);
                 }
                 if n_m > 0 {
-                    let all = coordinate_motions(model, q, frames);
-                    for (o, &c) in motions_out.iter_mut().zip(moments) {
-                        let m = &all[c].own;
-                        *o = GpuMotion { axis: vec4(&m.axis), centre: vec4(&m.centre), linear: vec4(&m.linear) };
+                    let all = match partial {
+                        true => own_motions(model, q, frames),
+                        false => coordinate_motions(model, q, frames, moments),
+                    };
+                    for (per_body, &c) in motions_out.chunks_exact_mut(per_pose).zip(moments) {
+                        for (b, o) in per_body.iter_mut().enumerate() {
+                            *o = body_motion(model, &all[c], b);
+                        }
                     }
                 }
-            },
-        );
+            });
         let slot = self.slots.free()?;
         let n_lines = self.columns.len();
         let params = GpuParams {
@@ -369,4 +378,48 @@ impl FullRunner {
             });
         Ok(Some(Finished { n_poses, redo }))
     }
+}
+
+/// The joints (their child bodies) each moment coordinate moves at any pose: its own, a
+/// coupler's other coordinate's, every joint a rhythm drives from a driver.
+fn moved_joints(model: &Model, moment_coordinates: &[usize]) -> Vec<Vec<usize>> {
+    moment_coordinates
+        .iter()
+        .map(|&c| {
+            let mut others = vec![c];
+            for k in &model.couplers {
+                if k.follows(c) {
+                    others.push(k.dependent);
+                } else if k.dependent == c && k.terms.len() == 1 {
+                    others.push(k.terms[0].0);
+                }
+            }
+            if let Some(r) = model.rhythm.as_ref().filter(|r| r.drivers.contains(&c)) {
+                others = r.driven.to_vec();
+            }
+            others.into_iter().filter(|&o| !model.is_driver(o)).map(|o| model.coordinates[o].body).collect()
+        })
+        .collect()
+}
+
+/// Body `b`'s motion under a coordinate's motion `m`: the parts whose joints lie above `b`
+/// summed into one rigid motion, about the centre of the deepest of them (the body's own
+/// joint where it is moved), so that f32 takes x − centre from nearby points.
+fn body_motion(model: &Model, m: &CoordinateMotion, b: usize) -> GpuMotion {
+    let parts: Vec<_> = m.parts.iter().map(|p| &p.2).filter(|j| moves_with(model, b, j.body)).collect();
+    let Some(deepest) = parts.iter().max_by_key(|j| depth(model, j.body)) else { return GpuMotion::default() };
+    let centre = deepest.centre;
+    let (axis, linear) = parts.iter().fold((Vector3::zeros(), Vector3::zeros()), |(w, v), j| {
+        (w + j.axis, v + j.linear + j.axis.cross(&(centre - j.centre)))
+    });
+    GpuMotion { axis: vec4(&axis), centre: vec4(&centre), linear: vec4(&linear) }
+}
+
+/// How many joints lie between body `b` and the root.
+fn depth(model: &Model, mut b: usize) -> usize {
+    let mut n = 0;
+    while let Some(p) = model.bodies[b].parent {
+        (b, n) = (p, n + 1);
+    }
+    n
 }

@@ -8,6 +8,7 @@ mod grid;
 mod muscles;
 mod obstacles;
 pub(crate) mod raw;
+mod rhythm;
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
@@ -183,8 +184,12 @@ impl Builder<'_> {
             muscles,
             sweep: Vec::new(),
             couplers: Vec::new(),
+            rhythm: None,
         };
         model.couplers = self.couplers(&raw.coupler, &model.coordinates)?;
+        if let Some(r) = &raw.rhythm {
+            model.rhythm = Some(self.rhythm(r, &mut model)?);
+        }
         if let Some(sweep) = raw.sweep {
             model.sweep = self.sweep(&model, &sweep.grid)?;
         }
@@ -192,31 +197,48 @@ impl Builder<'_> {
         Ok(model)
     }
 
-    /// The couplers: each a dependent coordinate as a function of another, no coordinate
-    /// dependent twice, none both dependent and followed.
+    /// The couplers: each a dependent coordinate as the sum of functions of others, as many
+    /// functions as independent coordinates, no coordinate dependent twice, none both dependent
+    /// and followed.
     fn couplers(&self, raw: &[RawCoupler], coordinates: &[Coordinate]) -> Result<Vec<Coupler>> {
         let mut out: Vec<Coupler> = Vec::new();
         for k in raw {
             let table = format!("coupler \"{}\"", k.name);
             let dependent = self.coordinate(coordinates, &table, "dependent", &k.dependent)?;
-            let independent = self.coordinate(coordinates, &table, "independent", &k.independent)?;
-            if dependent == independent {
-                return Err(self.err(&table, "independent", "a coordinate cannot follow itself"));
+            let (names, functions) = (k.independent.as_slice(), k.function.as_slice());
+            if names.is_empty() || names.len() != functions.len() {
+                let (n, m) = (names.len(), functions.len());
+                return Err(self.err(
+                    &table,
+                    "function",
+                    format!("{m} function(s) for {n} independent coordinate(s): one each"),
+                ));
+            }
+            let mut terms = Vec::with_capacity(names.len());
+            for (j, (name, f)) in names.iter().zip(functions).enumerate() {
+                let field = if names.len() == 1 { "independent".to_string() } else { format!("independent[{j}]") };
+                let independent = self.coordinate(coordinates, &table, &field, name)?;
+                if independent == dependent {
+                    return Err(self.err(&table, &field, "a coordinate cannot follow itself"));
+                }
+                if terms.iter().any(|(i, _)| *i == independent) {
+                    return Err(self.err(&table, &field, format!("\"{name}\" is named twice")));
+                }
+                terms.push((independent, self.function(&table, "function", f)?));
             }
             if out.iter().any(|o| o.dependent == dependent) {
                 return Err(self.err(&table, "dependent", format!("\"{}\" already follows a coupler", k.dependent)));
             }
-            let function = self.function(&table, "function", &k.function)?;
-            out.push(Coupler { name: k.name.clone(), dependent, independent, function });
+            out.push(Coupler { name: k.name.clone(), dependent, terms });
         }
         for k in &out {
-            if out.iter().any(|o| o.dependent == k.independent) {
+            if let Some((i, _)) = k.terms.iter().find(|(i, _)| out.iter().any(|o| o.dependent == *i)) {
                 return Err(self.err(
                     &format!("coupler \"{}\"", k.name),
                     "independent",
                     format!(
                         "\"{}\" follows a coupler itself: chains of couplers are not supported",
-                        coordinates[k.independent].name
+                        coordinates[*i].name
                     ),
                 ));
             }

@@ -21,16 +21,108 @@ pub struct RawModel {
     pub sweep: Option<RawSweep>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub coupler: Vec<RawCoupler>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rhythm: Option<RawRhythm>,
 }
 
-/// A coordinate that follows another.
+/// A shoulder rhythm (`crate::model::rhythm`): drivers, the four bones with their landmarks
+/// (each in its body's frame), the line the clavicle's axial rotation keeps, the contact.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRhythm {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub drivers: Vec<RawCoordinate>,
+    pub thorax: String,
+    pub clavicle: RawClavicle,
+    pub scapula: RawScapula,
+    pub humerus: RawHumerus,
+    pub clavicle_axial_rotation: RawKeep,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<RawContact>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rest: Option<RawRest>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawClavicle {
+    pub body: String,
+    /// The sternoclavicular end (SC).
+    pub medial: [f64; 3],
+    /// The acromioclavicular end (AC).
+    pub lateral: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScapula {
+    pub body: String,
+    /// Trigonum spinae, angulus inferior, angulus acromialis.
+    pub ts: [f64; 3],
+    pub ai: [f64; 3],
+    pub aa: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHumerus {
+    pub body: String,
+    /// The head's centre (GH) and the medial and lateral epicondyles.
+    pub head: [f64; 3],
+    pub em: [f64; 3],
+    pub el: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawKeep {
+    /// A muscle (line) from the clavicle to the scapula whose length stays at rest.
+    pub keep_length: String,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    /// The thorax's ellipsoid (an obstacle on the thorax).
+    pub ellipsoid: String,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRest {
+    /// C0 and S0, degrees, Y-Z-X in the thorax.
+    pub clavicle: [f64; 3],
+    pub scapula: [f64; 3],
+}
+
+/// A coordinate that follows others: one independent coordinate and its function, or lists of
+/// them, the dependent the sum of the terms.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawCoupler {
     pub name: String,
     pub dependent: String,
-    pub independent: String,
-    pub function: RawFunction,
+    pub independent: OneOrMany<String>,
+    pub function: OneOrMany<RawFunction>,
+}
+
+/// One value, or a list of them.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum OneOrMany<T> {
+    One(T),
+    Many(Vec<T>),
+}
+
+impl<T> OneOrMany<T> {
+    pub fn as_slice(&self) -> &[T] {
+        match self {
+            OneOrMany::One(t) => std::slice::from_ref(t),
+            OneOrMany::Many(v) => v,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -19,7 +19,7 @@ mod xml;
 
 use roxmltree::Document;
 
-use super::file::raw::{RawCoupler, RawHeader, RawModel, RawObstacle};
+use super::file::raw::{OneOrMany, RawCoupler, RawHeader, RawModel, RawObstacle};
 use super::Model;
 use crate::error::{Error, Result};
 use frames::Frames;
@@ -109,6 +109,7 @@ pub fn read_str(text: &str, file: &str, options: Options) -> Result<Import> {
         muscle,
         sweep: None,
         coupler,
+        rhythm: None,
     };
     Ok(Import { raw, notes: reader.notes, differences: reader.differences })
 }
@@ -157,8 +158,8 @@ impl Reader<'_, '_, '_> {
             out.push(RawCoupler {
                 name: xml::name(c).to_string(),
                 dependent: dependent.to_string(),
-                independent: independent.to_string(),
-                function: self.doc.function(f)?,
+                independent: OneOrMany::One(independent.to_string()),
+                function: OneOrMany::One(self.doc.function(f)?),
             });
         }
         Ok(out)

@@ -19,6 +19,7 @@ use crate::output::arrays::Arrays;
 use crate::output::check::{model_scale, Check, CheckStats};
 use crate::output::csv::{lines_csv, ResultsCsv};
 use crate::output::files::{remove_previous_run, write_atomic};
+use crate::output::heatmap::{muscle_heat_maps, Grid2};
 use crate::output::plot::{muscle_plots, Curves, MAX_PLOTTED_POSES};
 use crate::output::summary::{Seconds, SweepSummary};
 use crate::poses::{scan_ranges, CsvRows, Grid, MotRows, NpyRows, PoseSource};
@@ -47,8 +48,9 @@ pub struct SweepOptions {
     pub check: usize,
     /// Also evaluate and plot the straight-line model.
     pub straight: bool,
-    /// Write `results.csv` (long form).
-    pub results_csv: bool,
+    /// Write `results.csv` (long form): always, never, or (`None`) where it has at most
+    /// [`RESULTS_CSV_MAX_ROWS`] rows.
+    pub results_csv: Option<bool>,
     /// Write the plots.
     pub plots: bool,
     /// Poses per chunk.
@@ -131,17 +133,37 @@ fn open_poses(model: &Model, input: PoseInput) -> Result<OpenPoses> {
 /// A pose file read through before the run: its values as the run will read them, and where
 /// they leave a coordinate's range (a warning each; with `strict`, an error naming them all).
 /// Grids are checked where they are given.
-fn check_pose_file(model: &Model, input: &PoseInput, strict: bool) -> Result<Vec<String>> {
+/// Returns the warnings and the file's number of poses (`None` for a grid).
+fn check_pose_file(model: &Model, input: &PoseInput, strict: bool) -> Result<(Vec<String>, Option<usize>)> {
     let name = match input {
-        PoseInput::Grid(_) => return Ok(Vec::new()),
+        PoseInput::Grid(_) => return Ok((Vec::new(), None)),
         PoseInput::Csv(p) | PoseInput::Npy(p) | PoseInput::Mot(p, _) => p.display().to_string(),
     };
     let (mut source, given, _, _) = open_poses(model, input.clone())?;
-    let (_, outside) = scan_ranges(model, &mut source, &given)?;
+    let (poses, outside) = scan_ranges(model, &mut source, &given)?;
     if strict && !outside.is_empty() {
         return Err(Error::Poses { source_name: name, message: format!("{} (--strict)", outside.join("; ")) });
     }
-    Ok(outside.into_iter().map(|m| format!("warning: {name}: {m}")).collect())
+    Ok((outside.into_iter().map(|m| format!("warning: {name}: {m}")).collect(), Some(poses)))
+}
+
+/// Rows of results.csv above which a sweep leaves it out unless told to write it (about
+/// 200 bytes a row for K2: 200 MB; its .npy files hold the same numbers in a tenth).
+pub const RESULTS_CSV_MAX_ROWS: usize = 1_000_000;
+
+/// Whether to write results.csv for `rows` rows, and the note that says why not.
+fn results_csv_wanted(choice: Option<bool>, rows: Option<usize>) -> (bool, Option<String>) {
+    match (choice, rows) {
+        (Some(write), _) => (write, None),
+        (None, Some(rows)) if rows > RESULTS_CSV_MAX_ROWS => (
+            false,
+            Some(format!(
+                "results.csv left out: {rows} rows (about {:.1} GB at 200 bytes a row; the .npy files hold the same); --results-csv writes it anyway",
+                rows as f64 * 200.0 / 1e9
+            )),
+        ),
+        (None, _) => (true, None),
+    }
 }
 
 /// A note for each coordinate the poses give whose values the model replaces: a locked one
@@ -165,17 +187,34 @@ fn replaced_values(model: &Model, given: &[usize]) -> Vec<String> {
         .collect()
 }
 
-/// The plots of `curves` (none without them), and what the summary says of them.
-fn draw_plots(model: &Model, lines: &[Line], curves: Option<&Curves>, opts: &SweepOptions) -> (Vec<PathBuf>, String) {
-    match curves {
-        _ if !opts.plots => (Vec::new(), "skipped (--no-plots)".to_string()),
-        None => {
-            (Vec::new(), format!("no plots: they are drawn for 1-D grid sweeps of at most {MAX_PLOTTED_POSES} poses"))
+/// The plots of a 1-D sweep's `curves` or a 2-D grid's `heat` (none without them), and what
+/// the summary and the terminal say of them.
+fn draw_plots(
+    model: &Model,
+    lines: &[Line],
+    curves: Option<&Curves>,
+    heat: Option<&Grid2>,
+    opts: &SweepOptions,
+) -> (Vec<PathBuf>, String) {
+    let drawn = match (curves, heat) {
+        _ if !opts.plots => return (Vec::new(), "no plots (--no-plots)".to_string()),
+        (Some(c), _) => muscle_plots(model, lines, c, &opts.out_dir)
+            .map(|p| (p, "plots: per muscle, <muscle>.svg and .png: length and moment arm against the swept coordinate")),
+        (None, Some(g)) => muscle_heat_maps(model, g, &opts.out_dir).map(|p| {
+            (p, "plots: per muscle, <muscle>.svg and .png: heat maps of length and of the moment arms over the two swept coordinates")
+        }),
+        (None, None) => {
+            return (
+                Vec::new(),
+                format!(
+                    "no plots: they are drawn for grid sweeps of one or two coordinates of at most {MAX_PLOTTED_POSES} poses (pose files and larger grids have none)"
+                ),
+            )
         }
-        Some(c) => match muscle_plots(model, lines, c, &opts.out_dir) {
-            Ok(p) => (p, "per muscle: <muscle>.svg and <muscle>.png".to_string()),
-            Err(e) => (Vec::new(), format!("plots failed: {e}")),
-        },
+    };
+    match drawn {
+        Ok((files, what)) => (files, what.to_string()),
+        Err(e) => (Vec::new(), format!("plots failed: {e}")),
     }
 }
 
@@ -190,9 +229,12 @@ pub fn run(
     let out = &opts.out_dir;
     // The poses first, a pose file read through once: one that cannot be read, or (strict)
     // that leaves a coordinate's range, leaves the previous run's files alone.
-    let range_warnings = check_pose_file(model, &input, opts.strict)?;
+    let (range_warnings, file_poses) = check_pose_file(model, &input, opts.strict)?;
     let (mut source, swept, grid_axes, mut notes) = open_poses(model, input)?;
     notes.extend(replaced_values(model, &swept));
+    let rows = source.len_hint().or(file_poses).map(|n| n * model.lines().len());
+    let (write_results, results_note) = results_csv_wanted(opts.results_csv, rows);
+    notes.extend(results_note);
     for note in notes.iter().chain(&range_warnings) {
         events(Event::Note(note));
     }
@@ -200,7 +242,8 @@ pub fn run(
     remove_previous_run(out)?;
     let lines = model.lines();
     let (n_lines, n_m) = (lines.len(), swept.len());
-    let mut evaluator = Evaluator::new(model, lines.clone(), opts.device, opts.chunk_poses, &swept)?;
+    let mut evaluator =
+        Evaluator::new(model, lines.clone(), opts.device, opts.chunk_poses, &swept)?.with_progressive_chunks();
     for note in evaluator.notes() {
         events(Event::Note(note));
     }
@@ -222,14 +265,15 @@ pub fn run(
         }
         false => None,
     };
-    let mut results = if opts.results_csv {
-        Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept)?)
-    } else {
-        None
-    };
+    let mut results =
+        if write_results { Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept)?) } else { None };
     let total = source.len_hint();
     let plotting = opts.plots && swept.len() == 1 && total.is_some_and(|n| n <= MAX_PLOTTED_POSES);
     let mut curves = plotting.then(|| Curves::new(model, swept[0], opts.straight));
+    let mut heat = match (opts.plots, &grid_axes, total) {
+        (true, Some(axes), Some(n)) if n <= MAX_PLOTTED_POSES => Grid2::new(model, &lines, axes),
+        _ => None,
+    };
     // The straight-line model, for the plots: on the CPU, moment arms about the swept
     // coordinate alone.
     let mut straight = match plotting && opts.straight {
@@ -253,6 +297,9 @@ pub fn run(
             r.write(&chunk)?;
         }
         check.offer(&chunk);
+        if let Some(h) = heat.as_mut() {
+            h.push(&chunk);
+        }
         if let Some(c) = curves.as_mut() {
             let straight = straight.as_mut().map(|s| s.evaluate(chunk.poses, chunk.batch.n_poses)).transpose()?;
             c.push(chunk.poses, &chunk.batch, straight.as_ref());
@@ -275,7 +322,7 @@ pub fn run(
     let check_seconds = t_check.elapsed().as_secs_f64();
 
     let t_plot = Instant::now();
-    let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), opts);
+    let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), opts);
     let plot_seconds = t_plot.elapsed().as_secs_f64();
 
     // Everything is complete: move the files into place, the summary last.
@@ -316,4 +363,23 @@ pub fn run(
     write_atomic(&summary_path, text.as_bytes())?;
     files.push(summary_path);
     Ok(SweepReport { poses: n, lines: n_lines, seconds: eval_seconds, adapter, check, files, summary })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// results.csv is written up to its row limit, left out above it with a note naming the
+    /// flag that forces it, and written or not as the flags say whatever its size.
+    #[test]
+    fn results_csv_is_left_out_above_its_limit_unless_asked_for() {
+        assert_eq!(results_csv_wanted(None, Some(RESULTS_CSV_MAX_ROWS)), (true, None));
+        assert_eq!(results_csv_wanted(None, None), (true, None));
+        let (write, note) = results_csv_wanted(None, Some(9_460_000));
+        assert!(!write);
+        let note = note.unwrap();
+        assert!(note.contains("9460000 rows") && note.contains("1.9 GB") && note.contains("--results-csv"), "{note}");
+        assert_eq!(results_csv_wanted(Some(true), Some(9_460_000)), (true, None));
+        assert_eq!(results_csv_wanted(Some(false), Some(10)), (false, None));
+    }
 }

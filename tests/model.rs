@@ -362,3 +362,32 @@ insertion = { body = "c", point = [0.04, -0.7, -0.02] }
     let e = file::from_str(&bad, "three.toml").unwrap_err().to_string();
     assert!(e.contains("2 function(s) for 1 independent coordinate(s)"), "{e}");
 }
+
+/// docs/model-format.md's own example, as written: it loads, has a default sweep, and its
+/// triceps is an extensor (it lengthens with flexion: a negative moment arm about
+/// elbow_flexion at every pose of the sweep), wrapping the back of the elbow from its onset on.
+#[test]
+fn the_format_documents_example_runs_and_its_triceps_extends() {
+    let doc = include_str!("../docs/model-format.md");
+    let example = doc.split("```toml\n").nth(1).and_then(|s| s.split("```").next()).unwrap();
+    let m = file::from_str(example, "model-format.md").unwrap();
+    assert_eq!(m.sweep.len(), 1);
+    let line = &m.lines()[0];
+    let c = m.sweep[0].coordinate;
+    let (mut wrapped, mut first_wrap) = (0, None);
+    for angle in m.sweep[0].values() {
+        let mut q = m.default_pose();
+        q[c] = angle;
+        let frames = body_frames(&m, &q);
+        let r = musclewrap::evaluate::evaluate_line(&m, line, &q, &frames);
+        let arm = musclewrap::evaluate::moment_arm::moment_arms(&m, line, &q, &frames, &[c])[0];
+        assert!(arm < 0.0, "at {:.0}°: moment arm {arm}", angle.to_degrees());
+        if r.status == musclewrap::codes::Status::Wrapped {
+            wrapped += 1;
+            first_wrap.get_or_insert(angle.to_degrees());
+            assert!((arm + 0.02).abs() < 1e-9, "wrapped at {:.0}°: {arm}", angle.to_degrees());
+        }
+    }
+    assert!(wrapped > 20, "{wrapped} poses wrap");
+    eprintln!("the example's triceps wraps from {first_wrap:?}°");
+}

@@ -273,3 +273,39 @@ fn grids_and_pose_files_that_give_no_sensible_batch_are_errors() {
     assert!(err(o).contains("not a finite number"));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A 2-D grid sweep draws a heat map per muscle (length and the moment arms about both swept
+/// coordinates) and says so on the terminal and in summary.json; a pose file draws none and
+/// says why.
+#[test]
+fn a_two_dimensional_sweep_draws_heat_maps_and_says_which_plots_it_made() {
+    let out = temp("heat");
+    let o = bin()
+        .args(["sweep", &arm_path(), "--grid", "elbow_flexion=0:120:20", "--grid", "plane=0:40:20", "--device", "cpu"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("heat maps"), "{said}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["plots"].as_str().unwrap().contains("heat maps"));
+    let model = file::load(std::path::Path::new(&arm_path())).unwrap();
+    for m in &model.muscles {
+        for ext in ["svg", "png"] {
+            let f = out.join(format!("{}.{ext}", m.name));
+            assert!(std::fs::metadata(&f).map(|x| x.len() > 1000).unwrap_or(false), "{}", f.display());
+        }
+    }
+    let poses = out.join("poses.csv");
+    std::fs::write(&poses, "elbow_flexion\n10\n20\n").unwrap();
+    let o = bin()
+        .args(["sweep", &arm_path(), "--poses", poses.to_str().unwrap(), "--device", "cpu", "--out"])
+        .arg(out.join("file"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("no plots: they are drawn for grid sweeps"));
+    let _ = std::fs::remove_dir_all(&out);
+}

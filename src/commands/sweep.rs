@@ -46,9 +46,13 @@ pub struct Args {
     /// Print only the closing table and errors.
     #[arg(long)]
     pub quiet: bool,
-    /// Skip results.csv (the long table), for huge sweeps.
-    #[arg(long)]
+    /// Skip results.csv (the long table). Without this or --results-csv it is written up to
+    /// a million rows (poses × lines, about 200 MB) and left out above, with a note.
+    #[arg(long, conflicts_with = "results_csv")]
     pub no_results_csv: bool,
+    /// Write results.csv however many rows it has.
+    #[arg(long)]
+    pub results_csv: bool,
     /// Skip the plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -96,7 +100,11 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         },
         check: args.check,
         straight: args.straight,
-        results_csv: !args.no_results_csv,
+        results_csv: match (args.results_csv, args.no_results_csv) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        },
         plots: !args.no_plots,
         chunk_poses: args.chunk.max(1),
         model_source: model_source.clone(),
@@ -154,7 +162,7 @@ fn renames(args: &[String]) -> Result<Vec<(String, String)>> {
 }
 
 /// The sweep's progress on standard error: a bar in a terminal (shown once the run has lasted
-/// about a second), else a line every five seconds; nothing with `--quiet` but the notes.
+/// about a second), else a line every five seconds; with `--quiet`, the warnings alone.
 struct Progress {
     quiet: bool,
     bar: Option<indicatif::ProgressBar>,
@@ -182,6 +190,8 @@ impl Progress {
 
     fn show(&mut self, event: Event<'_>) {
         let (done, total) = match event {
+            // --quiet keeps the warnings only.
+            Event::Note(note) if self.quiet && !note.starts_with("warning:") => return,
             Event::Note(note) => return eprintln!("musclewrap: {note}"),
             Event::Progress { done, total } => (done, total),
         };
@@ -234,6 +244,7 @@ fn print_report(report: &SweepReport, model: &Model, model_source: &str, out: &s
     println!("adapter      {}", report.adapter);
     println!("check        {check}");
     println!("files        {}", out.display());
+    println!("{}", report.summary["plots"].as_str().unwrap_or(""));
     for e in &c.examples {
         eprintln!("musclewrap: check failed: {e}");
     }

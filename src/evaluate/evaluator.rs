@@ -39,6 +39,11 @@ pub enum DeviceChoice {
 /// chunks of 65,536 poses (40.6 against 47.0 ns/eval, 64 cylinder lines; 5 % on the K2 lines).
 pub const SOFTWARE_CHUNK_EVALUATIONS: usize = 1 << 18;
 
+/// Poses of a run's first chunk ([`Evaluator::run`]), and the seconds of work its later chunks
+/// aim at.
+const FIRST_CHUNK_POSES: usize = 256;
+const CHUNK_SECONDS: f64 = 0.25;
+
 /// The kernel the GPU lines run on.
 enum Runner {
     /// Lengths and status only (shaders/lean.wgsl): runs without moment arms.
@@ -79,6 +84,8 @@ pub struct Evaluator<'m> {
     moments: Vec<usize>,
     /// Moment arms as partial derivatives (joint moment arms) rather than total ones.
     partial: bool,
+    /// Chunks of a run start small and grow to a quarter second of work ([`Evaluator::run`]).
+    progressive: bool,
     /// How poses are completed: the coordinates the source gives.
     rule: PoseRule,
     /// What the rhythm came to over the poses so far.
@@ -135,6 +142,7 @@ impl<'m> Evaluator<'m> {
             on_reference: rest,
             moments: moments.to_vec(),
             partial: false,
+            progressive: false,
             rule: PoseRule::new(model, moments),
             rhythm: RhythmStats::default(),
             notes: Vec::new(),
@@ -234,6 +242,13 @@ impl<'m> Evaluator<'m> {
         self
     }
 
+    /// Chunks of [`Evaluator::run`] start at 256 poses and grow to about a quarter second of
+    /// work each (at most the run's `chunk_poses`), for a caller that shows progress.
+    pub fn with_progressive_chunks(mut self) -> Self {
+        self.progressive = true;
+        self
+    }
+
     /// Whether the model's rhythm computes its coordinates at every pose (the poses give a
     /// driver).
     pub fn drives_rhythm(&self) -> bool {
@@ -304,11 +319,17 @@ impl<'m> Evaluator<'m> {
     ) -> Result<usize> {
         let chunk_poses = self.chunk_poses(chunk_poses);
         let n = self.model.coordinates.len();
+        // With progressive chunks, they start small and grow to about CHUNK_SECONDS of work
+        // each (at most `chunk_poses`), so that the caller hears of progress within a second
+        // or so however slow a pose is; a pose's answer does not depend on its chunk.
+        let first = if self.progressive { FIRST_CHUNK_POSES } else { chunk_poses };
+        let mut size = chunk_poses.min(first);
         let mut next_first = 0;
         let mut in_flight: std::collections::VecDeque<(usize, usize, Vec<f64>, Vec<RhythmPose>)> = Default::default();
         loop {
-            let mut poses = Vec::with_capacity(chunk_poses * n);
-            let got = source.next_chunk(n, chunk_poses, &mut poses)?;
+            let started = std::time::Instant::now();
+            let mut poses = Vec::with_capacity(size * n);
+            let got = source.next_chunk(n, size, &mut poses)?;
             let mut rhythm = Vec::new();
             if self.rule.completes(self.model) && n > 0 {
                 // Locked coordinates at their defaults, the rhythm, couplers' dependents; the
@@ -339,6 +360,11 @@ impl<'m> Evaluator<'m> {
                     let batch = self.finish_chunk(&poses, count)?;
                     sink(Chunk { first_pose: first, poses: &poses, batch, rhythm: &rhythm })?;
                 }
+            }
+            if got > 0 && self.progressive {
+                let per_pose = started.elapsed().as_secs_f64() / got as f64;
+                let wanted = if per_pose > 0.0 { (CHUNK_SECONDS / per_pose) as usize } else { chunk_poses };
+                size = wanted.clamp(FIRST_CHUNK_POSES.min(chunk_poses), chunk_poses);
             }
             if got == 0 && in_flight.is_empty() {
                 return Ok(next_first);

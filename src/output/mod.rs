@@ -7,6 +7,7 @@ pub mod arrays;
 pub mod check;
 pub mod csv;
 pub mod files;
+pub mod heatmap;
 pub mod inspect;
 pub mod jsonl;
 pub mod npy;

@@ -245,12 +245,17 @@ fn draw<DB: DrawingBackend>(
 
 static FONT: std::sync::Once = std::sync::Once::new();
 
-/// Draws `<muscle>.svg` and `<muscle>.png` for every muscle into `out`; returns the files.
-pub fn muscle_plots(model: &Model, lines: &[Line], c: &Curves, out: &Path) -> Result<Vec<PathBuf>> {
+/// DejaVu Sans, shipped inside the binary, as the plots' "sans-serif": PNG text needs no system
+/// fonts.
+pub fn register_font() {
     FONT.call_once(|| {
-        // DejaVu Sans, shipped inside the binary: PNG text needs no system fonts.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     });
+}
+
+/// Draws `<muscle>.svg` and `<muscle>.png` for every muscle into `out`; returns the files.
+pub fn muscle_plots(model: &Model, lines: &[Line], c: &Curves, out: &Path) -> Result<Vec<PathBuf>> {
+    register_font();
     let mut files = Vec::new();
     let mut used = std::collections::HashSet::new();
     for m in 0..model.muscles.len() {

@@ -106,8 +106,35 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
 }
 
+/// Every wgpu instance of the process: first a runtime folder for the drivers where the
+/// environment gives none ([`runtime_folder`]).
 fn instance(backends: wgpu::Backends) -> wgpu::Instance {
+    static RUNTIME: std::sync::Once = std::sync::Once::new();
+    RUNTIME.call_once(runtime_folder);
     wgpu::Instance::new(wgpu::InstanceDescriptor { backends, ..wgpu::InstanceDescriptor::new_without_display_handle() })
+}
+
+/// Mesa's drivers (lavapipe, llvmpipe) print "error: XDG_RUNTIME_DIR is invalid or not set in
+/// the environment." twice a process where it is not a folder, which reads like a failure and
+/// is none: a private folder of the user's (`musclewrap-runtime-UID` in the temporary folder,
+/// mode 0700) is given to the process instead, before any driver starts. Where the folder
+/// cannot be made, or is not the user's alone, the environment is left as it is.
+fn runtime_folder() {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
+            return;
+        }
+        let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else { return };
+        let dir = std::env::temp_dir().join(format!("musclewrap-runtime-{uid}"));
+        let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        let ours = std::fs::symlink_metadata(&dir)
+            .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o077 == 0);
+        if ours {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    }
 }
 
 /// Rank of an adapter: hardware first, then Vulkan before GL among software ones.

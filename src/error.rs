@@ -3,6 +3,9 @@
 /// Everything that can go wrong in musclewrap, with enough context to act on.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// The run was interrupted (SIGINT, Ctrl-C) and its files removed.
+    #[error("interrupted (Ctrl-C): this run's files are removed, the folder holds none of its results")]
+    Interrupted,
     /// A number or vector that cannot describe the geometry (NaN, zero radius, ...).
     #[error("{field} = {value}: {reason}")]
     InvalidInput {

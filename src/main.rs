@@ -49,7 +49,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("musclewrap: {e}");
-            ExitCode::FAILURE
+            match e {
+                // 128 + SIGINT, as a shell reports a process the signal ended.
+                musclewrap::error::Error::Interrupted => ExitCode::from(130),
+                _ => ExitCode::FAILURE,
+            }
         }
     }
 }

@@ -18,7 +18,7 @@ use crate::model::{GridAxis, Line, LineElement, Model};
 use crate::output::arrays::Arrays;
 use crate::output::check::{model_scale, Check, CheckStats};
 use crate::output::csv::{lines_csv, ResultsCsv};
-use crate::output::files::{remove_previous_run, write_atomic};
+use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial, Partial};
 use crate::output::heatmap::{muscle_heat_maps, Grid2};
 use crate::output::plot::{muscle_plots, Curves, MAX_PLOTTED_POSES};
 use crate::output::summary::{Seconds, SweepSummary};
@@ -61,6 +61,9 @@ pub struct SweepOptions {
     pub strict: bool,
     /// Also write `joint_moment_arms.npy`: partial moment arms about every joint coordinate.
     pub joint_moment_arms: bool,
+    /// Set when the run should stop (the command's SIGINT handler): the run ends with
+    /// [`Error::Interrupted`] at its next chunk, every file it began removed.
+    pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
 }
 
 /// What happens along a sweep, for the caller to show.
@@ -195,7 +198,7 @@ fn draw_plots(
     curves: Option<&Curves>,
     heat: Option<&Grid2>,
     opts: &SweepOptions,
-) -> (Vec<PathBuf>, String) {
+) -> (Vec<Partial>, String) {
     let drawn = match (curves, heat) {
         _ if !opts.plots => return (Vec::new(), "no plots (--no-plots)".to_string()),
         (Some(c), _) => muscle_plots(model, lines, c, &opts.out_dir)
@@ -265,8 +268,11 @@ pub fn run(
         }
         false => None,
     };
-    let mut results =
-        if write_results { Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept)?) } else { None };
+    let mut results = if write_results {
+        Some(ResultsCsv::create(&out.join("results.csv"), model, &lines, &swept, &on_gpu)?)
+    } else {
+        None
+    };
     let total = source.len_hint();
     let plotting = opts.plots && swept.len() == 1 && total.is_some_and(|n| n <= MAX_PLOTTED_POSES);
     let mut curves = plotting.then(|| Curves::new(model, swept[0], opts.straight));
@@ -288,7 +294,11 @@ pub fn run(
 
     let t_eval = Instant::now();
     let mut done = 0usize;
+    let interrupted = || opts.interrupt.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed));
     let n = evaluator.run(&mut source, opts.chunk_poses, |chunk| {
+        if interrupted() {
+            return Err(Error::Interrupted);
+        }
         arrays.write(&chunk)?;
         if let Some(j) = joint.as_mut() {
             arrays.write_joint(&j.evaluate(chunk.poses, chunk.batch.n_poses)?)?;
@@ -325,15 +335,17 @@ pub fn run(
     let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), opts);
     let plot_seconds = t_plot.elapsed().as_secs_f64();
 
-    // Everything is complete: move the files into place, the summary last.
-    let lines_path = out.join("lines.csv");
-    write_atomic(&lines_path, lines_csv(model, &lines).as_bytes())?;
-    let mut files = vec![lines_path];
-    files.extend(arrays.finish()?);
+    // Everything is written under temporary names: move the files into place, the summary last.
+    let mut staged = vec![write_partial(&out.join("lines.csv"), lines_csv(model, &lines).as_bytes())?];
+    staged.extend(arrays.finish()?);
     if let Some(r) = results {
-        files.push(r.finish()?);
+        staged.push(r.finish()?);
     }
-    files.extend(plot_files);
+    staged.extend(plot_files);
+    if interrupted() {
+        return Err(Error::Interrupted);
+    }
+    let mut files = commit_all(staged)?;
     let summary = SweepSummary {
         model,
         model_source: &opts.model_source,

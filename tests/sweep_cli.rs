@@ -309,3 +309,122 @@ fn a_two_dimensional_sweep_draws_heat_maps_and_says_which_plots_it_made() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("no plots: they are drawn for grid sweeps"));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A CSV written by pandas' `to_csv` (its index first, under an empty name) sweeps as its
+/// named columns; a misspelt embedded model's name lists the embedded models.
+#[test]
+fn a_pandas_csv_reads_and_a_misspelt_model_lists_the_embedded_ones() {
+    let out = temp("pandas");
+    std::fs::create_dir_all(&out).unwrap();
+    let poses = out.join("poses.csv");
+    std::fs::write(&poses, ",elbow_flexion\n0,10\n1,20\n").unwrap();
+    let o = bin()
+        .args(["sweep", &arm_path(), "--poses", poses.to_str().unwrap(), "--device", "cpu", "--quiet", "--out"])
+        .arg(out.join("run"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, shape, _) = read_npy(&out.join("run/poses.npy"));
+    assert_eq!(shape[0], 2);
+    let o = bin().args(["sweep", "k2_shoulders", "--device", "cpu"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("k2_shoulder, garner_elbow"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Ctrl-C (SIGINT) during a sweep: it says so, exits 130, and leaves no file of the run, no
+/// partial one and none under its final name (every file is written under a temporary name
+/// until the run completes, then all are moved into place).
+#[cfg(unix)]
+#[test]
+fn an_interrupted_sweep_says_so_and_leaves_nothing() {
+    let out = temp("interrupt");
+    let child = bin()
+        .args(["sweep", "k2_shoulder", "--grid", "th_elevation=5:120:1", "--grid", "th_plane_of_elevation=0:110:1"])
+        .args(["--device", "cpu", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the run has written its first chunk (its partial files exist).
+    let started = std::time::Instant::now();
+    while !out.join("lengths.npy.partial").exists() {
+        assert!(started.elapsed().as_secs() < 60, "the sweep never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted (Ctrl-C)"), "{err}");
+    let left: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Progress comes as evaluations finish: a sweep's first chunk is 256 poses and the later ones
+/// grow to a quarter second of work, so a run of a few thousand poses reports several times,
+/// its counts rising to the total.
+#[test]
+fn a_sweep_reports_progress_as_chunks_finish() {
+    use musclewrap::evaluate::DeviceChoice;
+    use musclewrap::sweep::{run, Event, PoseInput, SweepOptions};
+    let model = file::load(std::path::Path::new(&arm_path())).unwrap();
+    let axes = vec![parse_grid_arg(&model, "elbow_flexion=0:140:0.05").unwrap()];
+    let out = temp("progress");
+    let opts = SweepOptions {
+        out_dir: out.clone(),
+        device: DeviceChoice::Cpu,
+        check: 0,
+        straight: false,
+        results_csv: Some(false),
+        plots: false,
+        chunk_poses: 16_384,
+        model_source: "arm".into(),
+        strict: false,
+        joint_moment_arms: false,
+        interrupt: None,
+    };
+    let mut counts = Vec::new();
+    let report = run(&model, PoseInput::Grid(axes), &opts, &mut |e| {
+        if let Event::Progress { done, total } = e {
+            counts.push((done, total));
+        }
+    })
+    .unwrap();
+    assert_eq!(report.poses, 2801);
+    assert!(counts.len() >= 2, "{counts:?}");
+    assert_eq!(counts[0], (256, Some(2801)));
+    assert!(counts.windows(2).all(|w| w[1].0 > w[0].0) && counts.last().unwrap().0 == 2801, "{counts:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A CSV or .npy pose file outside a coordinate's range: a warning naming the coordinate, how
+/// many poses and the range; with --strict an error, nothing written.
+#[test]
+fn pose_files_outside_a_range_warn_and_strict_refuses_them() {
+    let out = temp("csv-range");
+    std::fs::create_dir_all(&out).unwrap();
+    let csv = out.join("poses.csv");
+    std::fs::write(&csv, "elbow_flexion\n10\n170\n").unwrap();
+    let sweep = |extra: &[&str]| {
+        bin()
+            .args(["sweep", &arm_path(), "--poses", csv.to_str().unwrap(), "--device", "cpu", "--quiet", "--out"])
+            .arg(out.join("run"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = sweep(&[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("elbow_flexion goes from 10.000 to 170.000 degrees (1 of 2 poses)"),
+        "{err}"
+    );
+    let o = sweep(&["--strict"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("(--strict)"));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -47,9 +47,29 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     println!("adapter: {}", report.adapter.as_deref().unwrap_or("none (GPU rows omitted)"));
     println!("cpu threads: {}", rayon::current_num_threads());
     print!("{}", bench::table(&report.rows));
+    println!(
+        "  the double and capped cylinders and the whole-model sweep run a tenth of --evals (their iterative solves take \
+         10-1000 times longer an evaluation); vs 1 thread: the same work on one thread, side by side in this run"
+    );
+    let slower = report.rows.iter().filter(|r| r.path == "cpu-2-threads").any(|r| {
+        report
+            .rows
+            .iter()
+            .any(|o| o.workload == r.workload && o.path == "cpu-1-thread" && o.ns_per_eval() < r.ns_per_eval())
+    });
+    if slower {
+        println!(
+            "  two threads were slower than one for a workload here: on a machine of two cores the other work on it (or \
+             a chunk too small to share) takes the second; compare repeated runs (BENCHMARKS.md)"
+        );
+    }
     if !report.iterations.is_empty() {
         println!("\nroot solves (f64 reference, same poses):");
         print!("{}", bench::iterations_table(&report.iterations));
+        println!(
+            "  not converged: solves that stopped short of their tolerance, whose answers carry the flag (flags.npy bit 4); \
+             the synthetic double cylinder's are past ±120° of its hinge, where its two cylinders overlap (README)"
+        );
     }
     if let Some(p) = bench::peak_memory() {
         println!("peak memory: {:.1} MiB", p as f64 / 1048576.0);

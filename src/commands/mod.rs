@@ -28,6 +28,13 @@ pub fn load_model(name: &str, options: osim::Options) -> Result<(Model, String)>
             }
             Ok((model, path.to_string()))
         }
+        path if !std::path::Path::new(path).exists() && std::path::Path::new(path).extension().is_none() => {
+            Err(crate::error::Error::invalid(
+                "MODEL",
+                path,
+                "neither a model file nor an embedded model (the embedded ones: k2_shoulder, garner_elbow)",
+            ))
+        }
         path => Ok((file::load(std::path::Path::new(path))?, path.to_string())),
     }
 }

@@ -74,6 +74,25 @@ pub struct Args {
     pub joint_moment_arms: bool,
 }
 
+/// Set by SIGINT (Ctrl-C) during a sweep.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn interrupted(_: libc::c_int) {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Catches SIGINT for the sweep: the run stops at its next chunk and removes its files
+/// (`sweep::run` returns `Error::Interrupted`), where the default would kill it and leave its
+/// partial files behind.
+fn on_interrupt() -> &'static std::sync::atomic::AtomicBool {
+    #[cfg(unix)]
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, interrupted as extern "C" fn(libc::c_int) as libc::sighandler_t);
+    }
+    &INTERRUPTED
+}
+
 /// Where `sweep` evaluates.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Device {
@@ -110,6 +129,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         model_source: model_source.clone(),
         strict: args.strict,
         joint_moment_arms: args.joint_moment_arms,
+        interrupt: Some(on_interrupt()),
     };
     let mut progress = Progress::new(args.quiet);
     let report = crate::sweep::run(&model, input, &opts, &mut |e| progress.show(e))?;

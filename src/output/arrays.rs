@@ -2,7 +2,9 @@
 //! `moment_arms.npy` and `poses.npy`; where the model's rhythm ran, `rhythm.npy`; with joint
 //! moment arms, `joint_moment_arms.npy` (README.md, "sweep").
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use super::files::Partial;
 
 use super::npy::NpyWriter;
 use crate::error::Result;
@@ -111,8 +113,8 @@ impl Arrays {
         Ok(())
     }
 
-    /// Moves every array into place; returns the files.
-    pub fn finish(self) -> Result<Vec<PathBuf>> {
+    /// Finishes every array, still under its temporary name; returns them.
+    pub fn finish(self) -> Result<Vec<Partial>> {
         let mut files = vec![
             self.lengths.finish()?,
             self.status.finish()?,

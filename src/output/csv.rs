@@ -2,7 +2,7 @@
 //! with one row per (pose, line), streamed chunk by chunk.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::files::Partial;
 use crate::codes::Status;
@@ -45,11 +45,30 @@ pub struct ResultsCsv {
     muscles: Vec<String>,
     /// The model's coordinates, whose values the rows give in the files' units.
     coordinates: Vec<Coordinate>,
+    /// Each line's answers came from the GPU in f32: written as the shortest f32 that reads
+    /// back the same, not with an f64's 17 digits.
+    single: Vec<bool>,
+}
+
+/// A number as the shortest text that reads back as the stored type (`single`: f32), and
+/// never "-0".
+fn number(v: f64, single: bool) -> String {
+    let v = if v == 0.0 { 0.0 } else { v };
+    match single {
+        true => format!("{}", v as f32),
+        false => format!("{v}"),
+    }
 }
 
 impl ResultsCsv {
     /// Starts `path` (as `path.partial` until finished) with its header.
-    pub fn create(path: &Path, model: &Model, lines: &[Line], moments: &[usize]) -> Result<ResultsCsv> {
+    pub fn create(
+        path: &Path,
+        model: &Model,
+        lines: &[Line],
+        moments: &[usize],
+        single: &[bool],
+    ) -> Result<ResultsCsv> {
         let file = Partial::new(path);
         let f = std::fs::File::create(file.partial()).map_err(|source| file.error(source))?;
         let mut writer = std::io::BufWriter::new(f);
@@ -63,7 +82,7 @@ impl ResultsCsv {
         }
         writeln!(writer, "{header}").map_err(|source| file.error(source))?;
         let muscles = lines.iter().map(|l| field(&model.muscles[l.muscle].name)).collect();
-        Ok(ResultsCsv { file, writer, muscles, coordinates: model.coordinates.clone() })
+        Ok(ResultsCsv { file, writer, muscles, coordinates: model.coordinates.clone(), single: single.to_vec() })
     }
 
     /// Appends a chunk's rows.
@@ -73,16 +92,19 @@ impl ResultsCsv {
         let n_c = chunk.poses.len() / b.n_poses.max(1);
         for k in 0..b.n_poses {
             let q = &chunk.poses[k * n_c..(k + 1) * n_c];
-            let coords: String = q.iter().zip(&self.coordinates).map(|(&v, c)| format!(",{}", c.to_file(v))).collect();
+            let coords: String =
+                q.iter().zip(&self.coordinates).map(|(&v, c)| format!(",{}", number(c.to_file(v), false))).collect();
             for (l, muscle) in self.muscles.iter().enumerate() {
                 let i = k * n_lines + l;
-                let arms: String = b.moment_arms[i * n_m..(i + 1) * n_m].iter().map(|a| format!(",{a}")).collect();
+                let single = self.single.get(l).copied().unwrap_or(false);
+                let arms: String =
+                    b.moment_arms[i * n_m..(i + 1) * n_m].iter().map(|&a| format!(",{}", number(a, single))).collect();
                 let status = Status::from_code(b.status[i]).map_or("?", |s| s.as_str());
                 writeln!(
                     self.writer,
                     "{}{coords},{muscle},{l},{},{status},{}{arms}",
                     chunk.first_pose + k,
-                    b.lengths[i],
+                    number(b.lengths[i], single),
                     b.flags[i]
                 )
                 .map_err(|source| self.file.error(source))?;
@@ -91,12 +113,12 @@ impl ResultsCsv {
         Ok(())
     }
 
-    /// Flushes the file and moves it into place; returns its path.
-    pub fn finish(self) -> Result<PathBuf> {
+    /// Flushes the file, still under its temporary name; returns it.
+    pub fn finish(self) -> Result<Partial> {
         let ResultsCsv { file, writer, .. } = self;
         let f = writer.into_inner().map_err(|e| file.error(e.into_error()))?;
         f.sync_all().map_err(|source| file.error(source))?;
         drop(f);
-        file.commit()
+        Ok(file)
     }
 }

@@ -1,8 +1,8 @@
 //! Files written whole or not at all. Each file of a run is written under a temporary name,
-//! `NAME.partial`, and renamed into place when it is complete ([`Partial`], [`write_atomic`]); a
-//! run removes the previous run's files from its folder before it writes anything
-//! ([`remove_previous_run`]), so that a run that fails or is interrupted leaves nothing that
-//! looks complete.
+//! `NAME.partial` ([`Partial`], [`write_partial`]), and all are renamed into place together when
+//! the run has written every one ([`commit_all`]; a lone file: [`write_atomic`]); a run removes
+//! the previous run's files from its folder before it writes anything ([`remove_previous_run`]),
+//! so that a run that fails or is killed leaves nothing that looks complete.
 
 use std::path::{Path, PathBuf};
 
@@ -23,9 +23,20 @@ impl Partial {
         Partial { path: path.to_path_buf(), partial: path.with_file_name(name), committed: false }
     }
 
+    /// The file `path`, written as `partial` first (a name whose extension a writer needs,
+    /// as `x.partial.png`).
+    pub fn at(path: &Path, partial: &Path) -> Partial {
+        Partial { path: path.to_path_buf(), partial: partial.to_path_buf(), committed: false }
+    }
+
     /// Where it is written meanwhile.
     pub fn partial(&self) -> &Path {
         &self.partial
+    }
+
+    /// Where it goes when committed.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// An I/O error about it.
@@ -52,9 +63,20 @@ impl Drop for Partial {
 
 /// Writes a whole small file atomically (temporary name, then rename).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    write_partial(path, contents)?.commit().map(|_| ())
+}
+
+/// Writes a whole small file under its temporary name, to be committed with the others.
+pub fn write_partial(path: &Path, contents: &[u8]) -> Result<Partial> {
     let file = Partial::new(path);
     std::fs::write(file.partial(), contents).map_err(|source| file.error(source))?;
-    file.commit().map(|_| ())
+    Ok(file)
+}
+
+/// Renames every file of a run into place, once all are written; returns their paths. A run
+/// killed before this leaves only partial names.
+pub fn commit_all(files: Vec<Partial>) -> Result<Vec<PathBuf>> {
+    files.into_iter().map(Partial::commit).collect()
 }
 
 /// The fixed output names of a sweep.

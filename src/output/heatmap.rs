@@ -3,12 +3,13 @@
 //! (the first axis across, the second up), each panel with its colour scale: lengths from dark
 //! blue (shortest) to yellow, moment arms from blue (negative) through white (0) to red.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plot::{file_stem, register_font};
+use super::files::Partial;
+use super::plot::muscle_files;
 use crate::error::{Error, Result};
 use crate::evaluate::Chunk;
 use crate::model::{GridAxis, Line, Model};
@@ -187,31 +188,13 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Draws `<muscle>.svg` and `<muscle>.png`, a heat map of each muscle over the 2-D grid, into
-/// `out`; returns the files.
-pub fn muscle_heat_maps(model: &Model, g: &Grid2, out: &Path) -> Result<Vec<PathBuf>> {
-    register_font();
+/// `out`; returns the files, still under their temporary names.
+pub fn muscle_heat_maps(model: &Model, g: &Grid2, out: &Path) -> Result<Vec<Partial>> {
     let plot_err = |e: &dyn std::fmt::Display| Error::Plot(e.to_string());
-    let mut files = Vec::new();
-    let mut used = std::collections::HashSet::new();
-    for (m, muscle) in model.muscles.iter().enumerate() {
-        let mut stem = file_stem(&muscle.name);
-        let (base, mut k) = (stem.clone(), 2);
-        while !used.insert(stem.clone()) {
-            stem = format!("{base}_{k}");
-            k += 1;
-        }
-        let (svg, png) = (out.join(format!("{stem}.svg")), out.join(format!("{stem}.png")));
-        let (svg_partial, png_partial) =
-            (out.join(format!("{stem}.svg.partial")), out.join(format!("{stem}.partial.png")));
-        let units = model.units.as_str();
-        draw(SVGBackend::new(&svg_partial, (WIDTH, HEIGHT)).into_drawing_area(), g, m, &muscle.name, units)
-            .map_err(|e| plot_err(&e))?;
-        draw(BitMapBackend::new(&png_partial, (WIDTH, HEIGHT)).into_drawing_area(), g, m, &muscle.name, units)
-            .map_err(|e| plot_err(&e))?;
-        for (from, to) in [(&svg_partial, &svg), (&png_partial, &png)] {
-            std::fs::rename(from, to).map_err(|source| Error::Io { path: to.display().to_string(), source })?;
-        }
-        files.extend([svg, png]);
-    }
-    Ok(files)
+    let units = model.units.as_str();
+    muscle_files(model, out, |m, svg, png| {
+        let name = &model.muscles[m].name;
+        draw(SVGBackend::new(svg, (WIDTH, HEIGHT)).into_drawing_area(), g, m, name, units).map_err(|e| plot_err(&e))?;
+        draw(BitMapBackend::new(png, (WIDTH, HEIGHT)).into_drawing_area(), g, m, name, units).map_err(|e| plot_err(&e))
+    })
 }

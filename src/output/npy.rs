@@ -3,7 +3,7 @@
 //! dropping an unfinished writer removes the partial file ([`Partial`]).
 
 use std::io::{Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::files::Partial;
 use crate::error::{Error, Result};
@@ -96,8 +96,9 @@ impl NpyWriter {
         self.file.write_all(&self.buf).map_err(|e| self.target.error(e))
     }
 
-    /// Writes the final shape into the header and renames the file into place.
-    pub fn finish(self) -> Result<PathBuf> {
+    /// Writes the final shape into the header; the file, still under its temporary name, to
+    /// be committed with the run's others ([`super::files::commit_all`]).
+    pub fn finish(self) -> Result<Partial> {
         let NpyWriter { target, file, descr, inner, rows, .. } = self;
         let mut file = file.into_inner().map_err(|e| target.error(e.into_error()))?;
         let shape: Vec<usize> = [rows].iter().chain(&inner).copied().collect();
@@ -105,6 +106,6 @@ impl NpyWriter {
         file.write_all(&header(descr, &shape)).map_err(|e| target.error(e))?;
         file.sync_all().map_err(|e| target.error(e))?;
         drop(file);
-        target.commit()
+        Ok(target)
     }
 }

@@ -3,11 +3,12 @@
 //! and with `--straight` the straight-line model's mean beside it (after Garner & Pandy's
 //! Figs 5, 7, 8 and 9).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::files::Partial;
 use crate::error::{Error, Result};
 use crate::evaluate::Batch;
 use crate::model::{Coordinate, Line, Model};
@@ -70,7 +71,7 @@ impl Curves {
     }
 }
 
-const WIDTH: u32 = 900;
+const WIDTH: u32 = 1100;
 const HEIGHT: u32 = 700;
 
 fn plot_err(e: impl std::fmt::Display) -> Error {
@@ -94,8 +95,9 @@ struct Series {
     arm: Vec<(f64, f64, f64)>,
     /// Mean of the straight-line model, when drawn.
     straight: Option<(Vec<f64>, Vec<f64>)>,
-    /// x where any of the muscle's lines starts or stops wrapping.
+    /// x where any of the muscle's lines starts wrapping (as x grows), and where one stops.
     onsets: Vec<f64>,
+    unwraps: Vec<f64>,
 }
 
 fn band(values: impl Iterator<Item = f64>) -> (f64, f64, f64) {
@@ -119,17 +121,23 @@ fn series(model: &Model, lines: &[Line], c: &Curves, muscle: usize) -> Series {
         let mean = |v: &Vec<f64>, k: usize| mine.iter().map(|&l| v[k * n_lines + l]).sum::<f64>() / mine.len() as f64;
         ((0..n).map(|k| mean(sl, k)).collect(), (0..n).map(|k| mean(sa, k)).collect())
     });
-    let mut onsets = Vec::new();
+    let (mut onsets, mut unwraps) = (Vec::new(), Vec::new());
     for &l in &mine {
         for k in 1..n {
             let (a, b) = (c.status[(k - 1) * n_lines + l] == 1, c.status[k * n_lines + l] == 1);
-            if a != b {
-                onsets.push(0.5 * (c.x[k - 1] + c.x[k]));
+            let x = 0.5 * (c.x[k - 1] + c.x[k]);
+            // "Starts" as x grows along the sweep.
+            match (a, b, c.x[k] >= c.x[k - 1]) {
+                (false, true, true) | (true, false, false) => onsets.push(x),
+                (true, false, true) | (false, true, false) => unwraps.push(x),
+                _ => {}
             }
         }
     }
-    onsets.sort_by(f64::total_cmp);
-    onsets.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    for v in [&mut onsets, &mut unwraps] {
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    }
     Series {
         name: model.muscles[muscle].name.clone(),
         units: model.units.as_str().to_string(),
@@ -140,9 +148,12 @@ fn series(model: &Model, lines: &[Line], c: &Curves, muscle: usize) -> Series {
         arm,
         straight,
         onsets,
+        unwraps,
     }
 }
 
+/// An axis range for `values`, padded; a (nearly) constant series gets a range of its own
+/// size (±5 % of its value, at least ±1) so that its ticks read as numbers.
 fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) =
         values.fold(
@@ -152,8 +163,23 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     if !lo.is_finite() {
         return 0.0..1.0;
     }
-    let pad = ((hi - lo) * 0.08).max(hi.abs().max(lo.abs()) * 1e-3).max(1e-9);
+    let size = hi.abs().max(lo.abs());
+    if hi - lo < 1e-6 * size.max(1.0) {
+        let half = (0.05 * size).max(1.0);
+        return (lo - half)..(hi + half);
+    }
+    let pad = (hi - lo) * 0.08;
     (lo - pad)..(hi + pad)
+}
+
+/// A tick label: as many decimals as the axis's span asks, and never "-0".
+fn tick(v: f64, span: f64) -> String {
+    let decimals = (2.0 - span.abs().max(1e-12).log10().floor()).clamp(0.0, 6.0) as usize;
+    let text = format!("{v:.decimals$}");
+    match text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        true => text.trim_start_matches('-').to_string(),
+        false => text,
+    }
 }
 
 fn panel<DB: DrawingBackend>(
@@ -166,7 +192,10 @@ fn panel<DB: DrawingBackend>(
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let xr = range(s.x.iter().copied());
     let yr = range(values.iter().flat_map(|v| [v.0, v.2]).chain(straight.into_iter().flatten().copied()));
-    let mut chart = ChartBuilder::on(area)
+    // The legend in a column of its own at the right, never over the data.
+    let (area, legend) = area.split_horizontally(area.dim_in_pixel().0 as i32 - LEGEND_WIDTH);
+    let (x_span, y_span) = (xr.end - xr.start, yr.end - yr.start);
+    let mut chart = ChartBuilder::on(&area)
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
@@ -176,47 +205,55 @@ fn panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(format!("{} ({})", s.coordinate, s.x_unit))
         .y_desc(y_label)
+        .x_label_formatter(&|v| tick(*v, x_span))
+        .y_label_formatter(&|v| tick(*v, y_span))
         .label_style(("sans-serif", 14))
         .draw()?;
+    let mut entries: Vec<(String, ShapeStyle, bool)> = Vec::new();
     let band_color = RGBColor(70, 110, 200);
     let upper: Vec<(f64, f64)> = s.x.iter().zip(values).map(|(&x, v)| (x, v.2)).collect();
     let lower: Vec<(f64, f64)> = s.x.iter().zip(values).rev().map(|(&x, v)| (x, v.0)).collect();
-    chart
-        .draw_series(std::iter::once(Polygon::new(
-            upper.into_iter().chain(lower).collect::<Vec<_>>(),
-            band_color.mix(0.25).filled(),
-        )))?
-        .label("lines (min to max)")
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], band_color.mix(0.25).filled()));
-    chart
-        .draw_series(LineSeries::new(s.x.iter().zip(values).map(|(&x, v)| (x, v.1)), band_color.stroke_width(2)))?
-        .label("mean, obstacle-set model")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], band_color.stroke_width(2)));
+    chart.draw_series(std::iter::once(Polygon::new(
+        upper.into_iter().chain(lower).collect::<Vec<_>>(),
+        band_color.mix(0.25).filled(),
+    )))?;
+    entries.push(("lines (min to max)".into(), band_color.mix(0.25).filled(), true));
+    chart.draw_series(LineSeries::new(s.x.iter().zip(values).map(|(&x, v)| (x, v.1)), band_color.stroke_width(2)))?;
+    entries.push(("mean, obstacle-set model".into(), band_color.stroke_width(2), false));
     if let Some(st) = straight {
         let c = RGBColor(200, 80, 40);
-        chart
-            .draw_series(DashedLineSeries::new(s.x.iter().copied().zip(st.iter().copied()), 6, 4, c.stroke_width(2)))?
-            .label("mean, straight-line model")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(DashedLineSeries::new(
+            s.x.iter().copied().zip(st.iter().copied()),
+            6,
+            4,
+            c.stroke_width(2),
+        ))?;
+        entries.push(("mean, straight-line model".into(), c.stroke_width(2), false));
     }
-    let onset = RGBColor(40, 150, 60);
-    for (k, &x) in s.onsets.iter().enumerate() {
-        let series =
-            chart.draw_series(DashedLineSeries::new(vec![(x, yr.start), (x, yr.end)], 3, 3, onset.stroke_width(1)))?;
-        if k == 0 {
-            series
-                .label("wrap onset of a line")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], onset.stroke_width(1)));
+    for (xs, colour, label) in [
+        (&s.onsets, RGBColor(40, 150, 60), "a line starts to wrap"),
+        (&s.unwraps, RGBColor(200, 130, 20), "a line stops wrapping"),
+    ] {
+        for &x in xs {
+            chart.draw_series(DashedLineSeries::new(vec![(x, yr.start), (x, yr.end)], 3, 3, colour.stroke_width(1)))?;
+        }
+        if !xs.is_empty() {
+            entries.push((label.into(), colour.stroke_width(1), false));
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    for (k, (label, style, filled)) in entries.iter().enumerate() {
+        let y = 50 + 22 * k as i32;
+        match filled {
+            true => legend.draw(&Rectangle::new([(6, y - 6), (28, y + 6)], *style))?,
+            false => legend.draw(&PathElement::new(vec![(6, y), (28, y)], *style))?,
+        }
+        legend.draw(&Text::new(label.clone(), (34, y - 7), ("sans-serif", 13)))?;
+    }
     Ok(())
 }
+
+/// The width of the legend's column beside each panel, pixels.
+const LEGEND_WIDTH: i32 = 210;
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
@@ -253,32 +290,38 @@ pub fn register_font() {
     });
 }
 
-/// Draws `<muscle>.svg` and `<muscle>.png` for every muscle into `out`; returns the files.
-pub fn muscle_plots(model: &Model, lines: &[Line], c: &Curves, out: &Path) -> Result<Vec<PathBuf>> {
+/// Draws `<muscle>.svg` and `<muscle>.png` for every muscle into `out`; returns the files,
+/// still under their temporary names.
+pub fn muscle_plots(model: &Model, lines: &[Line], c: &Curves, out: &Path) -> Result<Vec<Partial>> {
+    muscle_files(model, out, |m, svg, png| {
+        let s = series(model, lines, c, m);
+        draw(SVGBackend::new(svg, (WIDTH, HEIGHT)).into_drawing_area(), &s).map_err(plot_err)?;
+        draw(BitMapBackend::new(png, (WIDTH, HEIGHT)).into_drawing_area(), &s).map_err(plot_err)
+    })
+}
+
+/// An SVG and a PNG for every muscle, `draw(muscle, svg, png)` writing them at the temporary
+/// paths it is given; names that clean up to the same stem get a number. Returns the files
+/// under their temporary names, to be committed with the run's others.
+pub fn muscle_files(
+    model: &Model,
+    out: &Path,
+    mut draw: impl FnMut(usize, &Path, &Path) -> Result<()>,
+) -> Result<Vec<Partial>> {
     register_font();
     let mut files = Vec::new();
     let mut used = std::collections::HashSet::new();
-    for m in 0..model.muscles.len() {
-        let s = series(model, lines, c, m);
-        // Names that clean up to the same stem get a number.
-        let mut stem = file_stem(&s.name);
-        let base = stem.clone();
-        let mut k = 2;
+    for (m, muscle) in model.muscles.iter().enumerate() {
+        let mut stem = file_stem(&muscle.name);
+        let (base, mut k) = (stem.clone(), 2);
         while !used.insert(stem.clone()) {
             stem = format!("{base}_{k}");
             k += 1;
         }
-        let svg = out.join(format!("{stem}.svg"));
-        let png = out.join(format!("{stem}.png"));
-        let svg_partial = out.join(format!("{stem}.svg.partial"));
-        let png_partial = out.join(format!("{stem}.partial.png"));
-        draw(SVGBackend::new(&svg_partial, (WIDTH, HEIGHT)).into_drawing_area(), &s).map_err(plot_err)?;
-        draw(BitMapBackend::new(&png_partial, (WIDTH, HEIGHT)).into_drawing_area(), &s).map_err(plot_err)?;
-        for (from, to) in [(&svg_partial, &svg), (&png_partial, &png)] {
-            std::fs::rename(from, to).map_err(|source| Error::Io { path: to.display().to_string(), source })?;
-        }
-        files.push(svg);
-        files.push(png);
+        let svg = Partial::at(&out.join(format!("{stem}.svg")), &out.join(format!("{stem}.svg.partial")));
+        let png = Partial::at(&out.join(format!("{stem}.png")), &out.join(format!("{stem}.partial.png")));
+        draw(m, svg.partial(), png.partial())?;
+        files.extend([svg, png]);
     }
     Ok(files)
 }

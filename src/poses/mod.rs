@@ -197,6 +197,8 @@ pub struct CsvRows {
     kinds: Vec<CoordinateKind>,
     base: Vec<f64>,
     row: usize,
+    /// The first column is pandas' index, read past.
+    index: bool,
 }
 
 impl CsvRows {
@@ -216,8 +218,11 @@ impl CsvRows {
     pub fn from_reader(model: &Model, name: &str, input: Box<dyn Read>) -> Result<CsvRows> {
         let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(input);
         let header = reader.headers().map_err(|e| poses_err(name, format!("header: {e}")))?.clone();
+        // pandas' to_csv writes its index first, under an empty name (or "Unnamed: 0" read
+        // back and written again): read past it.
+        let index = header.get(0).is_some_and(|h| (h.is_empty() || h == "Unnamed: 0") && model.coordinate(h).is_none());
         let mut columns = Vec::new();
-        for h in header.iter() {
+        for h in header.iter().skip(usize::from(index)) {
             let c = model.coordinate(h).ok_or_else(|| {
                 poses_err(name, format!("column \"{h}\" is not a coordinate of the model (it has: {})", names(model)))
             })?;
@@ -229,9 +234,10 @@ impl CsvRows {
         if columns.is_empty() {
             return Err(poses_err(name, "no columns: the header names the coordinates"));
         }
-        let headers = header.iter().map(String::from).collect();
+        let headers = header.iter().skip(usize::from(index)).map(String::from).collect();
         let kinds = model.coordinates.iter().map(|c| c.kind).collect();
-        Ok(CsvRows { name: name.to_string(), reader, columns, headers, kinds, base: model.default_pose(), row: 1 })
+        let base = model.default_pose();
+        Ok(CsvRows { name: name.to_string(), reader, columns, headers, kinds, base, row: 1, index })
     }
 }
 
@@ -249,15 +255,16 @@ impl RowReader for CsvRows {
                 break;
             }
             self.row += 1;
-            if record.len() != self.columns.len() {
+            let skip = usize::from(self.index);
+            if record.len() != self.columns.len() + skip {
                 return Err(poses_err(
                     &self.name,
-                    format!("row {}: {} values for {} columns", self.row, record.len(), self.columns.len()),
+                    format!("row {}: {} values for {} columns", self.row, record.len(), self.columns.len() + skip),
                 ));
             }
             let start = out.len();
             out.extend_from_slice(&self.base);
-            for ((value, &c), header) in record.iter().zip(&self.columns).zip(&self.headers) {
+            for ((value, &c), header) in record.iter().skip(skip).zip(&self.columns).zip(&self.headers) {
                 let v: f64 = value
                     .parse()
                     .map_err(|_| poses_err(&self.name, format!("row {}: \"{value}\" is not a number", self.row)))?;

@@ -66,7 +66,8 @@ pub fn from_str(text: &str, file: &str) -> Result<Model> {
         file: file.to_string(),
         table: "file".into(),
         field: "syntax".into(),
-        message: e.to_string().trim().replace('\n', " "),
+        // The parser's caret drawing keeps its lines (a newline and an indent each).
+        message: e.to_string().trim().replace('\n', "\n    "),
     })?;
     Builder { file, angle: DEGREE }.build(raw)
 }

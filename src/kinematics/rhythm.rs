@@ -183,9 +183,11 @@ fn solve_contact(
         if f.amax() < 1e-15 {
             break;
         }
+        // The Jacobian by forward differences: it steers the steps, the residual decides
+        // convergence, so its O(h) error costs at most an iteration.
         let h = 1e-7;
-        let dy = (residual(with(s, s[0] + h, s[2])) - residual(with(s, s[0] - h, s[2]))) / (2.0 * h);
-        let dx = (residual(with(s, s[0], s[2] + h)) - residual(with(s, s[0], s[2] - h))) / (2.0 * h);
+        let dy = (residual(with(s, s[0] + h, s[2])) - f) / h;
+        let dx = (residual(with(s, s[0], s[2] + h)) - f) / h;
         let Some(step) = Matrix2::from_columns(&[dy, dx]).try_inverse().map(|j| j * f) else { break };
         let next = with(s, s[0] - step[0], s[2] - step[1]);
         let f_next = residual(next);

@@ -235,7 +235,8 @@ pub fn run(
     let (range_warnings, file_poses) = check_pose_file(model, &input, opts.strict)?;
     let (mut source, swept, grid_axes, mut notes) = open_poses(model, input)?;
     notes.extend(replaced_values(model, &swept));
-    let rows = source.len_hint().or(file_poses).map(|n| n * model.lines().len());
+    let lines = model.lines();
+    let rows = source.len_hint().or(file_poses).map(|n| n * lines.len());
     let (write_results, results_note) = results_csv_wanted(opts.results_csv, rows);
     notes.extend(results_note);
     for note in notes.iter().chain(&range_warnings) {
@@ -243,7 +244,6 @@ pub fn run(
     }
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.display().to_string(), source })?;
     remove_previous_run(out)?;
-    let lines = model.lines();
     let (n_lines, n_m) = (lines.len(), swept.len());
     let mut evaluator =
         Evaluator::new(model, lines.clone(), opts.device, opts.chunk_poses, &swept)?.with_progressive_chunks();

@@ -9,6 +9,8 @@ use musclewrap::compare::{compare, Category, Comparison, Reference, NOT_LONGER, 
 use musclewrap::kinematics::body_frames;
 use musclewrap::model::{file, osim};
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -212,12 +214,8 @@ fn das3_sweeps_its_own_motion_file() {
         err.contains("no inDegrees") && err.contains("THx, THy, THz") && err.contains("outside its range"),
         "{err}"
     );
-    let bytes = std::fs::read(out.join("lengths.npy")).unwrap();
-    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
-    assert!(header.contains("'shape': (529, 138)"), "{header}");
-    let lengths: Vec<f64> =
-        bytes[10 + header_len..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    let (descr, shape, lengths) = common::read_npy(&out.join("lengths.npy"));
+    assert_eq!((descr.as_str(), shape.as_slice()), ("<f8", &[529, 138][..]));
     let (model, _) = osim::load(&path, osim::Options::default()).unwrap();
     let (mut rows, _) = musclewrap::poses::MotRows::open(&model, &motion, &[]).unwrap();
     let mut poses = Vec::new();

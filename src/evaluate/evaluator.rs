@@ -11,7 +11,7 @@ use super::cpu::{self, CpuPlan};
 use super::gpu::full::FullRunner;
 use super::gpu::lean::LeanRunner;
 use super::gpu::{AdapterSummary, BackendChoice, Finished, GpuContext, LineOutputs};
-use super::moment_arm::moment_arms_placed;
+use super::moment_arm::{moment_arms_placed, About};
 use super::plan::Plan;
 use super::reference::evaluate_line;
 use crate::error::{Error, Result};
@@ -331,7 +331,7 @@ impl<'m> Evaluator<'m> {
             let mut poses = Vec::with_capacity(size * n);
             let got = source.next_chunk(n, size, &mut poses)?;
             let mut rhythm = Vec::new();
-            if self.rule.completes(self.model) && n > 0 {
+            if self.model.constrains_poses() && n > 0 {
                 // Locked coordinates at their defaults, the rhythm, couplers' dependents; the
                 // poses in parallel (the rhythm's solves take tens of microseconds a pose).
                 let (model, rule) = (self.model, &self.rule);
@@ -397,7 +397,7 @@ impl<'m> Evaluator<'m> {
     /// A chunk on the CPU alone.
     fn evaluate_on_cpu(&self, poses: &[f64], n_poses: usize) -> Batch {
         let mut batch = Batch::zeros(n_poses, self.lines.len(), self.moments.len());
-        let about = cpu::About { coordinates: &self.moments, partial: self.partial };
+        let about = About { coordinates: &self.moments, partial: self.partial };
         cpu::fill(self.model, &self.lines, &self.cpu, &self.on_reference, poses, about, &mut batch);
         batch
     }
@@ -441,7 +441,7 @@ impl<'m> Evaluator<'m> {
             let i = k * n_lines + l;
             (batch.lengths[i], batch.status[i], batch.flags[i]) = (r.length, r.status.code(), r.flags);
             if m > 0 {
-                let about = cpu::About { coordinates: &self.moments, partial: self.partial };
+                let about = About { coordinates: &self.moments, partial: self.partial };
                 let placed = place_obstacles(model, &frames);
                 let motions = about.motions(model, q, &frames);
                 let arms = moment_arms_placed(model, &self.lines[l], q, &frames, &placed, &motions, &self.moments);

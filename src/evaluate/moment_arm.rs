@@ -16,7 +16,9 @@ use super::reference::evaluate_line;
 use crate::codes::Status;
 use crate::frame::Frame;
 use crate::kinematics::motion::velocity;
-use crate::kinematics::{body_frames, coordinate_motions, place_obstacles, visit_pieces, CoordinateMotion, LinePiece};
+use crate::kinematics::{
+    body_frames, coordinate_motions, own_motions, place_obstacles, visit_pieces, CoordinateMotion, LinePiece,
+};
 use crate::model::{Line, LineElement, LinePoint, Model, ObstacleShape};
 use crate::wrap::{ObstacleSet, WrapResult};
 
@@ -136,4 +138,29 @@ pub fn moment_arms_fd(model: &Model, line: &Line, q: &[f64], coordinates: &[usiz
             -(length(&plus) - length(&minus)) / (2.0 * h)
         })
         .collect()
+}
+
+/// The coordinates moment arms are taken about, and how: total derivatives (a coupler's and a
+/// rhythm's coordinates moving along), or partial ones (every other coordinate held).
+#[derive(Clone, Copy, Debug)]
+pub struct About<'a> {
+    /// The coordinates.
+    pub coordinates: &'a [usize],
+    /// Partial derivatives rather than total ones.
+    pub partial: bool,
+}
+
+impl<'a> About<'a> {
+    /// Total derivatives about `coordinates`.
+    pub fn total(coordinates: &'a [usize]) -> About<'a> {
+        About { coordinates, partial: false }
+    }
+
+    /// The coordinates' motions at a pose.
+    pub fn motions(&self, model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
+        match self.partial {
+            true => own_motions(model, q, frames),
+            false => coordinate_motions(model, q, frames, self.coordinates),
+        }
+    }
 }

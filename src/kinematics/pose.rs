@@ -34,21 +34,12 @@ impl PoseRule {
     pub fn drives(&self) -> bool {
         self.drives
     }
-
-    /// Whether poses need completing at all.
-    pub fn completes(&self, model: &Model) -> bool {
-        model.constrains_poses() || model.rhythm.is_some()
-    }
 }
 
 /// Makes `q` (every coordinate, radians) what the model allows by `rule` (the module's
 /// rule); returns the rhythm's outcome where the rhythm ran.
 pub fn complete_pose(model: &Model, rule: &PoseRule, q: &mut [f64]) -> Option<RhythmPose> {
-    for (v, c) in q.iter_mut().zip(&model.coordinates) {
-        if c.locked {
-            *v = c.default;
-        }
-    }
+    model.hold_locked(q);
     let mut outcome = None;
     if let Some(r) = &model.rhythm {
         if rule.drives {
@@ -61,8 +52,6 @@ pub fn complete_pose(model: &Model, rule: &PoseRule, q: &mut [f64]) -> Option<Rh
             read_drivers(model, r, q);
         }
     }
-    for k in &model.couplers {
-        q[k.dependent] = k.value(q);
-    }
+    model.follow_couplers(q);
     outcome
 }

@@ -29,6 +29,17 @@ impl Coupler {
     pub fn follows(&self, c: usize) -> bool {
         self.terms.iter().any(|(i, _)| *i == c)
     }
+
+    /// The coordinate that moves along with `c` through this coupler: the dependent one for an
+    /// independent `c`; the independent one for the dependent `c` of a single term (of several,
+    /// none: there is no one rate to move them at).
+    pub fn partner(&self, c: usize) -> Option<usize> {
+        match self.terms.as_slice() {
+            _ if self.follows(c) => Some(self.dependent),
+            [(i, _)] if self.dependent == c => Some(*i),
+            _ => None,
+        }
+    }
 }
 
 /// A named joint coordinate (radians inside the model).

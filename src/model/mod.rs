@@ -115,23 +115,34 @@ impl Model {
         q
     }
 
-    /// Makes a pose what the model allows: a locked coordinate at its default, a coupler's
-    /// dependent coordinate at its function of the other (OpenSim ignores a value set on a
-    /// locked coordinate, and its couplers hold the dependent ones).
+    /// Makes a pose what the model's locked coordinates and couplers allow ([`Model::hold_locked`],
+    /// then [`Model::follow_couplers`]); a rhythm, which needs the body frames, is the pose
+    /// rule's (the kinematics stop's `complete_pose`, which does all three).
     pub fn complete(&self, q: &mut [f64]) {
+        self.hold_locked(q);
+        self.follow_couplers(q);
+    }
+
+    /// A locked coordinate at its default (OpenSim ignores a value set on a locked coordinate).
+    pub fn hold_locked(&self, q: &mut [f64]) {
         for (v, c) in q.iter_mut().zip(&self.coordinates) {
             if c.locked {
                 *v = c.default;
             }
         }
+    }
+
+    /// A coupler's dependent coordinate at its function of the others (OpenSim's couplers hold
+    /// the dependent ones).
+    pub fn follow_couplers(&self, q: &mut [f64]) {
         for k in &self.couplers {
             q[k.dependent] = k.value(q);
         }
     }
 
-    /// Whether any pose needs [`Model::complete`].
+    /// Whether any pose needs completing: locked coordinates, couplers or a rhythm.
     pub fn constrains_poses(&self) -> bool {
-        !self.couplers.is_empty() || self.coordinates.iter().any(|c| c.locked)
+        !self.couplers.is_empty() || self.coordinates.iter().any(|c| c.locked) || self.rhythm.is_some()
     }
 
     /// Every line of every muscle, muscle by muscle.

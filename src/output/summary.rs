@@ -62,7 +62,7 @@ pub struct SweepSummary<'a> {
 fn moment_arm_kind(model: &Model, c: usize) -> &'static str {
     if model.is_driver(c) {
         "total: -dL/dq with the coordinates the rhythm drives moving along it"
-    } else if model.couplers.iter().any(|k| k.follows(c) || (k.dependent == c && k.terms.len() == 1)) {
+    } else if model.couplers.iter().any(|k| k.partner(c).is_some()) {
         "along the coupler: -dL/dq with the coupled coordinate moving with it"
     } else {
         "partial: -dL/dq with every other coordinate held"

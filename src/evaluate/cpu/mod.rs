@@ -10,11 +10,11 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::batch::Batch;
-use super::moment_arm::moment_arms_placed;
+use super::moment_arm::{moment_arms_placed, About};
 use super::plan::{FrameTable, Plan, WrapKind};
 use super::reference::evaluate_line_placed;
 use crate::frame::Frame;
-use crate::kinematics::{coordinate_motions, own_motions, place_obstacles, CoordinateMotion, FrameCache};
+use crate::kinematics::{place_obstacles, FrameCache};
 use crate::model::{Line, Model};
 use kernels::{cylinder_lengths, place, sphere_lengths, Endpoints, Lengths};
 
@@ -238,31 +238,6 @@ pub fn evaluate_reference(model: &Model, lines: &[Line], poses: &[f64], n_poses:
     let all: Vec<usize> = (0..lines.len()).collect();
     fill(model, lines, &CpuPlan::default(), &all, poses, About::total(moments), &mut batch);
     batch
-}
-
-/// The coordinates moment arms are taken about, and how: total derivatives (a coupler's and a
-/// rhythm's coordinates moving along), or partial ones (every other coordinate held).
-#[derive(Clone, Copy, Debug)]
-pub struct About<'a> {
-    /// The coordinates.
-    pub coordinates: &'a [usize],
-    /// Partial derivatives rather than total ones.
-    pub partial: bool,
-}
-
-impl<'a> About<'a> {
-    /// Total derivatives about `coordinates`.
-    pub fn total(coordinates: &'a [usize]) -> About<'a> {
-        About { coordinates, partial: false }
-    }
-
-    /// The coordinates' motions at a pose.
-    pub fn motions(&self, model: &Model, q: &[f64], frames: &[Frame]) -> Vec<CoordinateMotion> {
-        match self.partial {
-            true => own_motions(model, q, frames),
-            false => coordinate_motions(model, q, frames, self.coordinates),
-        }
-    }
 }
 
 /// Evaluates the lines of `plan` on the kernels and the lines `which` on the CPU reference into

@@ -14,9 +14,10 @@ use super::{shaders, Finished, GpuContext, InFlight, LineOutputs};
 use crate::codes::{split_word, GPU_RECHECK};
 use crate::error::{Error, Result};
 use crate::evaluate::batch::Batch;
+use crate::evaluate::moment_arm::About;
 use crate::evaluate::plan::{Plan, PlannedLine};
 use crate::frame::Frame;
-use crate::kinematics::{coordinate_motions, moves_with, own_motions, CoordinateMotion, FrameCache};
+use crate::kinematics::{moves_with, CoordinateMotion, FrameCache};
 use crate::model::Model;
 
 /// The GPU description of a planned line: its points and its wrap.
@@ -259,10 +260,7 @@ impl FullRunner {
                     *o = GpuFrame::from(f);
                 }
                 if n_m > 0 {
-                    let all = match partial {
-                        true => own_motions(model, q, frames),
-                        false => coordinate_motions(model, q, frames, moments),
-                    };
+                    let all = About { coordinates: moments, partial }.motions(model, q, frames);
                     for (per_body, &c) in motions_out.chunks_exact_mut(per_pose).zip(moments) {
                         for (b, o) in per_body.iter_mut().enumerate() {
                             *o = body_motion(model, &all[c], b);
@@ -387,13 +385,7 @@ fn moved_joints(model: &Model, moment_coordinates: &[usize]) -> Vec<Vec<usize>> 
         .iter()
         .map(|&c| {
             let mut others = vec![c];
-            for k in &model.couplers {
-                if k.follows(c) {
-                    others.push(k.dependent);
-                } else if k.dependent == c && k.terms.len() == 1 {
-                    others.push(k.terms[0].0);
-                }
-            }
+            others.extend(model.couplers.iter().filter_map(|k| k.partner(c)));
             if let Some(r) = model.rhythm.as_ref().filter(|r| r.drivers.contains(&c)) {
                 others = r.driven.to_vec();
             }

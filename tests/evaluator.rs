@@ -189,3 +189,71 @@ path = [ { obstacle = "drum" } ]
         }
     }
 }
+
+/// Poses held in memory (the Python module's): every value checked with its row and column
+/// named, degrees and radians alike; a run gathered whole by `collect` is the same whatever
+/// its chunks, and the same as the grid it came from.
+#[test]
+fn poses_in_memory_collect_whole_and_name_their_bad_values() {
+    use musclewrap::poses::ArrayRows;
+    let m = file::k2_shoulder().unwrap();
+    let th = m.coordinate("th_elevation").unwrap();
+    let axis = parse_grid_arg(&m, "th_elevation=5:120:5").unwrap();
+    let mut grid_ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[th]).unwrap();
+    let from_grid = grid_ev.collect(&mut PoseSource::Grid(Grid::new(&m, vec![axis])), 64, |_| Ok(())).unwrap();
+    let degrees: Vec<f64> = (0..24).map(|k| 5.0 + 5.0 * k as f64).collect();
+    let mut whole = None;
+    for chunk in [1, 7, 1000] {
+        let rows = ArrayRows::new(&m, vec![th], &degrees, true).unwrap();
+        assert_eq!(rows.len(), 24);
+        let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, chunk, &[th]).unwrap();
+        let mut heard = Vec::new();
+        let c = ev
+            .collect(&mut PoseSource::Rows(Box::new(rows)), chunk, |done| {
+                heard.push(done);
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(heard.last(), Some(&24));
+        assert_eq!(heard.len(), 24usize.div_ceil(chunk.min(24)), "one call a chunk");
+        assert_eq!((c.batch.n_poses, c.poses.len(), c.rhythm.len()), (24, 24 * 12, 24));
+        match &whole {
+            None => whole = Some(c),
+            Some(w) => {
+                assert_eq!(w.batch, c.batch, "chunks of {chunk}");
+                assert_eq!(w.poses, c.poses);
+            }
+        }
+    }
+    let whole = whole.unwrap();
+    assert_eq!(whole.batch, from_grid.batch, "the same poses from a grid");
+    let radians: Vec<f64> = degrees.iter().map(|d| d.to_radians()).collect();
+    let rows = ArrayRows::new(&m, vec![th], &radians, false).unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[th]).unwrap();
+    let c = ev.collect(&mut PoseSource::Rows(Box::new(rows)), 64, |_| Ok(())).unwrap();
+    for (a, b) in c.batch.lengths.iter().zip(&whole.batch.lengths) {
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+    }
+    // An error from the caller between chunks ends the run with it.
+    let rows = ArrayRows::new(&m, vec![th], &degrees, true).unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 8, &[th]).unwrap();
+    let stopped = ev.collect(&mut PoseSource::Rows(Box::new(rows)), 8, |_| Err(musclewrap::Error::Interrupted));
+    assert!(matches!(stopped, Err(musclewrap::Error::Interrupted)));
+
+    let gh = m.coordinate("gh_elevation").unwrap();
+    let err = |cols: Vec<usize>, values: &[f64], degrees: bool| {
+        ArrayRows::new(&m, cols, values, degrees).err().unwrap().to_string()
+    };
+    assert_eq!(
+        err(vec![th, gh], &[1.0, 2.0, 3.0, f64::NAN], true),
+        "poses[1, 1] (gh_elevation) = NaN: NaN is not finite"
+    );
+    assert!(err(vec![th], &[2e6], true).contains("poses[0, 0] (th_elevation) = 2000000: 2e6 degrees is beyond 1e6"));
+    assert!(
+        err(vec![th], &[1e5], false).contains("poses[0, 0] (th_elevation) = 100000:"),
+        "radians beyond 1e6 degrees"
+    );
+    assert_eq!(err(vec![th, gh], &[1.0, 2.0, 3.0], true), "poses = 3 values: not a whole number of rows of 2 columns");
+    assert_eq!(err(vec![th, th], &[1.0, 2.0], true), "columns[1] = th_elevation: appears twice");
+    assert_eq!(err(vec![40], &[1.0], true), "columns[0] = 40: the model has 12 coordinates");
+}

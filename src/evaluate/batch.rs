@@ -36,6 +36,19 @@ impl Batch {
             n_moments,
         }
     }
+
+    /// Appends `other`'s poses (of the same lines and moment coordinates) after this batch's.
+    pub fn append(&mut self, other: &Batch) {
+        assert!(
+            other.n_lines == self.n_lines && other.n_moments == self.n_moments,
+            "batches of other lines or moment coordinates cannot be joined"
+        );
+        self.n_poses += other.n_poses;
+        self.lengths.extend_from_slice(&other.lengths);
+        self.status.extend_from_slice(&other.status);
+        self.flags.extend_from_slice(&other.flags);
+        self.moment_arms.extend_from_slice(&other.moment_arms);
+    }
 }
 
 /// One chunk of a run: the poses and every line's results at them.

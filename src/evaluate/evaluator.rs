@@ -131,6 +131,30 @@ impl<'m> Evaluator<'m> {
         max_chunk_poses: usize,
         moments: &[usize],
     ) -> Result<Evaluator<'m>> {
+        Evaluator::open(model, lines, choice, max_chunk_poses, moments, GpuContext::from_env)
+    }
+
+    /// [`Evaluator::new`] on the process's shared device ([`GpuContext::shared_from_env`]), for
+    /// a caller that makes an evaluator a call (the Python module): the device is opened once.
+    pub fn new_on_shared_device(
+        model: &'m Model,
+        lines: Vec<Line>,
+        choice: DeviceChoice,
+        max_chunk_poses: usize,
+        moments: &[usize],
+    ) -> Result<Evaluator<'m>> {
+        Evaluator::open(model, lines, choice, max_chunk_poses, moments, GpuContext::shared_from_env)
+    }
+
+    /// [`Evaluator::new`] with the device `device` opens.
+    fn open(
+        model: &'m Model,
+        lines: Vec<Line>,
+        choice: DeviceChoice,
+        max_chunk_poses: usize,
+        moments: &[usize],
+        device: fn() -> Result<Option<GpuContext>>,
+    ) -> Result<Evaluator<'m>> {
         let all: Vec<usize> = (0..lines.len()).collect();
         let (plan, rest) = Plan::new(model, &lines, &all);
         let mut ev = Evaluator {
@@ -149,7 +173,7 @@ impl<'m> Evaluator<'m> {
         };
         let ctx = match choice {
             DeviceChoice::Cpu => None,
-            DeviceChoice::Auto => match GpuContext::from_env()? {
+            DeviceChoice::Auto => match device()? {
                 // A software adapter runs the kernels on these same CPU cores, slower than the
                 // CPU path (BENCHMARKS.md): auto takes it only when MUSCLEWRAP_BACKEND asks.
                 Some(ctx) if ctx.adapter.is_software() && BackendChoice::from_env()? == BackendChoice::Auto => {
@@ -161,7 +185,7 @@ impl<'m> Evaluator<'m> {
                 }
                 other => other,
             },
-            DeviceChoice::Gpu => Some(GpuContext::from_env()?.ok_or_else(|| {
+            DeviceChoice::Gpu => Some(device()?.ok_or_else(|| {
                 Error::Gpu(
                     "no GPU adapter found (install mesa-vulkan-drivers for the software one, or use --device cpu)"
                         .into(),
@@ -268,6 +292,11 @@ impl<'m> Evaluator<'m> {
     /// The lines evaluated.
     pub fn lines(&self) -> &[Line] {
         &self.lines
+    }
+
+    /// The coordinates moment arms are taken about.
+    pub fn moment_coordinates(&self) -> &[usize] {
+        &self.moments
     }
 
     /// The adapter the GPU lines run on, if any.

@@ -8,9 +8,10 @@
 //!   made of, built once and read by each executor: the CPU batch path ([`cpu`]) and the GPU
 //!   kernels ([`gpu`]).
 //! - [`Evaluator`]: device choice and chunks in flight over all of them; its results are
-//!   [`Batch`]es.
+//!   [`Batch`]es, streamed chunk by chunk or gathered whole ([`Collected`]).
 
 pub mod batch;
+pub mod collect;
 pub mod cpu;
 pub mod evaluator;
 pub mod gpu;
@@ -20,5 +21,6 @@ pub mod plan;
 pub mod reference;
 
 pub use batch::{Batch, Chunk};
+pub use collect::Collected;
 pub use evaluator::{DeviceChoice, Evaluator, RhythmStats, SOFTWARE_CHUNK_EVALUATIONS};
 pub use reference::{evaluate_line, evaluate_line_placed, line_path, LineResult, PathPoint};

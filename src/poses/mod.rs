@@ -342,3 +342,91 @@ impl RowReader for NpyRows {
         Ok(n)
     }
 }
+
+/// Poses held in memory (the Python module's arrays): one row a pose, one value per column,
+/// each column a model coordinate (the others at their defaults), in degrees for an angle
+/// (`degrees`) or radians. Every value is checked when the rows are made, so that an error
+/// names its row and column before anything runs.
+pub struct ArrayRows {
+    columns: Vec<usize>,
+    /// The poses, row-major, one value per model coordinate, inside the model's units.
+    poses: Vec<f64>,
+    rows: usize,
+    n_coordinates: usize,
+    next: usize,
+}
+
+impl ArrayRows {
+    /// `values` row-major, `columns.len()` values a row; `columns` indices into the model's
+    /// coordinates, each at most once.
+    pub fn new(model: &Model, columns: Vec<usize>, values: &[f64], degrees: bool) -> Result<ArrayRows> {
+        let n = model.coordinates.len();
+        let width = columns.len();
+        for (k, &c) in columns.iter().enumerate() {
+            if c >= n {
+                return Err(Error::invalid(format!("columns[{k}]"), c, format!("the model has {n} coordinates")));
+            }
+            if columns[..k].contains(&c) {
+                let name = &model.coordinates[c].name;
+                return Err(Error::invalid(format!("columns[{k}]"), name, "appears twice"));
+            }
+        }
+        if width == 0 && !values.is_empty() {
+            return Err(Error::invalid("poses", format!("{} values", values.len()), "no columns to read them into"));
+        }
+        if width > 0 && !values.len().is_multiple_of(width) {
+            return Err(Error::invalid(
+                "poses",
+                format!("{} values", values.len()),
+                format!("not a whole number of rows of {width} columns"),
+            ));
+        }
+        let rows = values.len().checked_div(width).unwrap_or(0);
+        let base = model.default_pose();
+        let mut poses = Vec::with_capacity(rows * n);
+        for (r, row) in values.chunks_exact(width.max(1)).enumerate().take(rows) {
+            poses.extend_from_slice(&base);
+            for (k, (&v, &c)) in row.iter().zip(&columns).enumerate() {
+                let kind = model.coordinates[c].kind;
+                // The value in the files' units, where the limits are said.
+                let file_value = match (degrees, kind) {
+                    (false, CoordinateKind::Rotational) => v.to_degrees(),
+                    _ => v,
+                };
+                if let Some(why) = bad_value(file_value) {
+                    return Err(Error::invalid(format!("poses[{r}, {k}] ({})", model.coordinates[c].name), v, why));
+                }
+                poses[r * n + c] = match degrees {
+                    true => v * kind.from_file_factor(),
+                    false => v,
+                };
+            }
+        }
+        Ok(ArrayRows { columns, poses, rows, n_coordinates: n, next: 0 })
+    }
+
+    /// The model coordinates the columns give, in column order.
+    pub fn columns(&self) -> &[usize] {
+        &self.columns
+    }
+
+    /// The number of poses.
+    pub fn len(&self) -> usize {
+        self.rows
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl RowReader for ArrayRows {
+    fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize> {
+        let n = max.min(self.rows - self.next);
+        let (a, b) = (self.next * self.n_coordinates, (self.next + n) * self.n_coordinates);
+        out.extend_from_slice(&self.poses[a..b]);
+        self.next += n;
+        Ok(n)
+    }
+}

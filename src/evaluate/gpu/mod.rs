@@ -11,6 +11,7 @@ pub mod full;
 pub mod layout;
 pub mod lean;
 pub mod shaders;
+mod shared;
 
 use super::batch::Batch;
 use crate::error::{Error, Result};
@@ -94,7 +95,8 @@ impl std::fmt::Display for AdapterSummary {
     }
 }
 
-/// A device and queue on the chosen adapter.
+/// A device and queue on the chosen adapter (a copy is a handle to the same device).
+#[derive(Clone)]
 pub struct GpuContext {
     /// The device.
     pub device: wgpu::Device,

@@ -118,8 +118,13 @@ pub fn read_str(text: &str, file: &str, options: Options) -> Result<Import> {
 pub fn load(path: &std::path::Path, options: Options) -> Result<(Model, Import)> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: name.clone(), source })?;
-    let import = read_str(&text, &name, options)?;
-    let model = super::file::build(import.raw.clone(), &name)?;
+    from_str(&text, &name, options)
+}
+
+/// [`load`] of a model's text; `file` names it in errors.
+pub fn from_str(text: &str, file: &str, options: Options) -> Result<(Model, Import)> {
+    let import = read_str(text, file, options)?;
+    let model = super::file::build(import.raw.clone(), file)?;
     Ok((model, import))
 }
 

@@ -1,0 +1,352 @@
+"""musclewrap: muscle paths wrapping over bones, evaluated in huge batches.
+
+The obstacle-set method of Garner & Pandy (2000) and the shoulder of van der Helm et al. (1992),
+from Python: numpy arrays in, numpy arrays out. The work is done by the musclewrap Rust crate
+(the same code as the ``musclewrap`` command line), with the GIL released.
+
+>>> import musclewrap
+>>> model = musclewrap.Model.load("k2_shoulder")
+>>> result = model.sweep()                       # the model's own sweep, as `musclewrap sweep`
+>>> result.lengths.shape                         # (poses, lines)
+(116, 79)
+>>> result = model.evaluate({"th_elevation": [30.0, 60.0, 90.0]}, moment_arms="swept")
+>>> result.moment_arms.shape                     # (poses, lines, moment-arm coordinates)
+(3, 79, 1)
+
+Angles are in degrees unless ``degrees=False``; lengths in the model's unit (``model.units``);
+moment arms in the model's unit per radian, r = -dL/dq, positive when the muscle shortens as
+the coordinate grows.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _musclewrap
+from ._musclewrap import GpuError, ModelError, __version__
+
+__all__ = [
+    "Model",
+    "Evaluation",
+    "evaluate_cases",
+    "ModelError",
+    "GpuError",
+    "STATUS",
+    "PIERCES",
+    "NOT_CONVERGED",
+    "FALLBACK",
+    "__version__",
+]
+
+#: What the codes of ``Evaluation.status`` mean: 0 straight, 1 wrapped, 2 inside (P or S inside
+#: an obstacle; the straight length is given).
+STATUS: Tuple[str, ...] = ("straight", "wrapped", "inside")
+#: Bit of ``Evaluation.flags``: a straight piece cuts an obstacle.
+PIERCES = 1
+#: Bit of ``Evaluation.flags``: an iterative solve did not converge.
+NOT_CONVERGED = 4
+#: Bit of ``Evaluation.flags``: the capped cylinder's fall-back path.
+FALLBACK = 8
+
+#: Poses a chunk of an evaluation holds (as the command line's ``--chunk``); the answers do not
+#: depend on it.
+CHUNK_POSES = 16384
+
+Poses = Union[np.ndarray, Sequence[Sequence[float]], Mapping[str, Any]]
+MomentArms = Union[None, str, Sequence[str]]
+
+
+class Evaluation:
+    """Every line of a model at a batch of poses.
+
+    Attributes:
+        lengths: (poses, lines) float64, path length in the model's unit. Lines evaluated on
+            the GPU carry f32 precision (``on_gpu``).
+        status: (poses, lines) uint8, codes of ``STATUS``.
+        flags: (poses, lines) uint8, bits ``PIERCES``, ``NOT_CONVERGED``, ``FALLBACK``.
+        moment_arms: (poses, lines, len(moment_arm_coordinates)) float64, r = -dL/dq in the
+            model's unit per radian; about a rhythm's driver or a coupler's coordinate, the
+            total derivative along them (as ``musclewrap sweep`` takes it).
+        moment_arm_coordinates: the coordinates of the last axis of ``moment_arms``.
+        poses: (poses, coordinates) float64, every coordinate as evaluated (locked ones at
+            their defaults, couplers and the shoulder rhythm applied), in the model's
+            coordinate order, degrees for an angle unless the call said ``degrees=False``.
+        coordinates: the coordinate names of the columns of ``poses``.
+        lines: one dict a line (as ``lines.csv``): line, muscle, line_in_muscle,
+            obstacle_set, origin_body, insertion_body.
+        rhythm: (poses, 4) float64 where the model's rhythm ran, else None: the trigonum
+            spinae's and the angulus inferior's distance from their ellipsoids, the scapula's
+            turn from the regression (degrees), the kept ligament's length error.
+        adapter: the GPU adapter the GPU lines ran on, or None when everything ran on the CPU.
+        on_gpu: for each line, whether it ran on the GPU.
+        gpu_kernel: "lean", "full" or None; gpu_fallbacks: GPU answers evaluated again on the
+            CPU (outside what f32 holds).
+        notes: what the caller should know about where the lines ran.
+    """
+
+    __slots__ = (
+        "lengths",
+        "status",
+        "flags",
+        "moment_arms",
+        "moment_arm_coordinates",
+        "poses",
+        "coordinates",
+        "lines",
+        "rhythm",
+        "adapter",
+        "on_gpu",
+        "gpu_kernel",
+        "gpu_fallbacks",
+        "notes",
+        "degrees",
+    )
+
+    def __init__(self, raw: Dict[str, Any], model: "Model", moments: Sequence[int], degrees: bool):
+        names = model.coordinate_names
+        self.lengths: np.ndarray = raw["lengths"]
+        self.status: np.ndarray = raw["status"]
+        self.flags: np.ndarray = raw["flags"]
+        self.moment_arms: np.ndarray = raw["moment_arms"]
+        self.moment_arm_coordinates: Tuple[str, ...] = tuple(names[m] for m in moments)
+        self.poses: np.ndarray = raw["poses"]
+        self.coordinates: Tuple[str, ...] = tuple(names)
+        self.lines: List[Dict[str, Any]] = model.lines
+        self.rhythm: Optional[np.ndarray] = raw["rhythm"]
+        self.adapter: Optional[str] = raw["adapter"]
+        self.on_gpu: List[bool] = list(raw["on_gpu"])
+        self.gpu_kernel: Optional[str] = raw["gpu_kernel"]
+        self.gpu_fallbacks: int = raw["gpu_fallbacks"]
+        self.notes: List[str] = list(raw["notes"])
+        self.degrees: bool = degrees
+
+    def __len__(self) -> int:
+        return int(self.lengths.shape[0])
+
+    def __repr__(self) -> str:
+        where = self.adapter if self.adapter is not None else "CPU (f64)"
+        return (
+            f"musclewrap.Evaluation({self.lengths.shape[0]} poses x {self.lengths.shape[1]} lines, "
+            f"moment arms about {list(self.moment_arm_coordinates)}, on {where})"
+        )
+
+
+class Model:
+    """A musculoskeletal model: its coordinates, muscles and their lines.
+
+    Made by :meth:`Model.load`. Models pickle (they are made again from their source: the
+    embedded name, or the text of the file as it was read), so multiprocessing, Dask and Ray
+    can ship them to workers; one model may be evaluated from several threads at once.
+    """
+
+    __slots__ = ("_inner",)
+
+    def __init__(self, inner: "_musclewrap.Model"):
+        self._inner = inner
+
+    @classmethod
+    def load(cls, name_or_path: Union[str, "os.PathLike[str]"], *, skip_unsupported: bool = False) -> "Model":
+        """Loads a model: ``"k2_shoulder"`` or ``"garner_elbow"`` (embedded), a model file
+        (``.toml``, docs/model-format.md) or an OpenSim model (``.osim``).
+
+        ``skip_unsupported`` leaves out of the paths the OpenSim wrap objects musclewrap cannot
+        wrap (with a note each, ``model.notes``) instead of refusing the model.
+
+        Raises FileNotFoundError for a missing file, ModelError (a ValueError) for a model that
+        is not valid, naming the file and the line, ValueError for an unknown embedded name.
+        """
+        return cls(_musclewrap.Model.load(name_or_path, skip_unsupported))
+
+    def __getstate__(self) -> "_musclewrap.Model":
+        return self._inner
+
+    def __setstate__(self, inner: "_musclewrap.Model") -> None:
+        self._inner = inner
+
+    def __repr__(self) -> str:
+        return repr(self._inner)
+
+    @property
+    def name(self) -> str:
+        """The model's own name."""
+        return self._inner.name
+
+    @property
+    def source(self) -> str:
+        """Where it came from: the embedded name or the file as given."""
+        return self._inner.source
+
+    @property
+    def units(self) -> str:
+        """The length unit of every length: "m", "cm" or "mm"."""
+        return self._inner.units
+
+    @property
+    def notes(self) -> List[str]:
+        """What the OpenSim reader noted (elements left out, assumptions, where OpenSim's own
+        answer differs by design); empty for other models."""
+        return self._inner.notes
+
+    @property
+    def coordinates(self) -> List[Dict[str, Any]]:
+        """One dict a coordinate, in the model's order: name, kind ("rotational",
+        "translational", "coupled"), unit ("deg", the length unit, or "1"), default, min, max
+        (in that unit), locked, clamped, driver (a shoulder rhythm's driver), body."""
+        return self._inner.coordinates
+
+    @property
+    def coordinate_names(self) -> List[str]:
+        """The coordinates' names, in the model's order (the columns of a pose array)."""
+        return [c["name"] for c in self._inner.coordinates]
+
+    @property
+    def lines(self) -> List[Dict[str, Any]]:
+        """One dict a line, as ``lines.csv`` has them: line, muscle, line_in_muscle,
+        obstacle_set, origin_body, insertion_body."""
+        return self._inner.lines
+
+    @property
+    def muscles(self) -> List[str]:
+        """The muscles' names, in the model's order."""
+        return self._inner.muscles
+
+    def _index(self, name: Any, what: str) -> int:
+        names = self.coordinate_names
+        if isinstance(name, str) and name in names:
+            return names.index(name)
+        raise ValueError(f"{what} = {name!r}: not a coordinate of the model (it has: {', '.join(names)})")
+
+    def _moments(self, spec: MomentArms, swept: Sequence[int]) -> List[int]:
+        if spec is None:
+            return []
+        if isinstance(spec, str):
+            return list(swept) if spec == "swept" else [self._index(spec, "moment_arms")]
+        return [self._index(name, f"moment_arms[{k}]") for k, name in enumerate(spec)]
+
+    def evaluate(
+        self,
+        poses: Poses,
+        *,
+        degrees: bool = True,
+        moment_arms: MomentArms = None,
+        device: str = "auto",
+    ) -> Evaluation:
+        """Every line of the model at each pose.
+
+        ``poses``: an array of shape (n, coordinates), one column per coordinate in the model's
+        order (``coordinate_names``; a single pose of shape (coordinates,) is one row); or a
+        dict (or a pandas DataFrame) of named columns, each of n values, the other coordinates
+        at their defaults. Angles in degrees (radians with ``degrees=False``), lengths in the
+        model's unit.
+
+        What a pose means is the command line's rule: a coordinate the poses give is taken as
+        given; a locked one stays at its default; a coupler's dependent follows; where the model
+        has a shoulder rhythm and the poses give one of its drivers, the rhythm computes the
+        girdle's coordinates they do not give. An array gives every coordinate, each taken as
+        given (as ``musclewrap sweep --poses poses.npy``): a rhythm replaces none of them, so
+        to move the shoulder by its rhythm give its drivers as named columns.
+
+        ``moment_arms``: None (none), ``"swept"`` (about the coordinates the poses give: the
+        dict's columns, or every coordinate for an array), or a list of coordinate names.
+
+        ``device``: "auto" (a hardware GPU when there is one, else the CPU), "cpu" or "gpu".
+
+        Raises ValueError for a wrong shape, a value that is not finite or beyond 1e6 degrees
+        (naming its row and column), an unknown coordinate or device; GpuError when "gpu" finds
+        no adapter.
+        """
+        if hasattr(poses, "keys") and not isinstance(poses, np.ndarray):
+            names = list(poses.keys())
+            columns = [self._index(name, "poses column") for name in names]
+            values_list = []
+            for name in names:
+                try:
+                    col = np.asarray(poses[name], dtype=np.float64)
+                except (TypeError, ValueError) as e:
+                    raise ValueError(f"poses[{name!r}]: not numbers ({e})") from None
+                if col.ndim != 1:
+                    raise ValueError(f"poses[{name!r}] has shape {col.shape}: expected one value a pose, (n,)")
+                values_list.append(col)
+            lengths = {len(c) for c in values_list}
+            if len(lengths) > 1:
+                sizes = ", ".join(f"{n!r}: {len(c)}" for n, c in zip(names, values_list))
+                raise ValueError(f"poses: the columns differ in length ({sizes})")
+            n = lengths.pop() if lengths else 0
+            values = np.column_stack(values_list) if values_list else np.zeros((n, 0))
+        else:
+            n_c = len(self.coordinate_names)
+            try:
+                values = np.asarray(poses, dtype=np.float64)
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"poses: not an array of numbers ({e})") from None
+            if values.ndim == 1 and values.shape[0] == n_c:
+                values = values.reshape(1, n_c)
+            if values.ndim != 2 or values.shape[1] != n_c:
+                raise ValueError(
+                    f"poses has shape {values.shape}: expected (n, {n_c}), one column per coordinate in "
+                    f"the model's order ({', '.join(self.coordinate_names)}), or a dict of named columns"
+                )
+            columns = list(range(n_c))
+        moments = self._moments(moment_arms, columns)
+        raw = self._inner._evaluate(columns, values, bool(degrees), moments, device, CHUNK_POSES)
+        return Evaluation(raw, self, moments, bool(degrees))
+
+    def sweep(
+        self,
+        grid: Optional[Mapping[str, Tuple[float, float, float]]] = None,
+        *,
+        moment_arms: MomentArms = "swept",
+        device: str = "auto",
+    ) -> Evaluation:
+        """Every line over a grid of poses, as ``musclewrap sweep --grid`` makes it.
+
+        ``grid``: {coordinate: (start, stop, step)}, degrees for an angle, the last axis
+        varying fastest, the other coordinates at their defaults; None for the model's own
+        ``[sweep]`` (the command line's default sweep). ``moment_arms``: ``"swept"`` (about the
+        grid's coordinates), None, or a list of coordinate names. ``poses`` of the result hold
+        every coordinate as evaluated, degrees for an angle.
+        """
+        if grid is None:
+            axes = None
+            swept = list(self._inner.sweep_coordinates)
+        else:
+            axes = []
+            for name, spec in grid.items():
+                self._index(name, "grid")
+                try:
+                    start, stop, step = (float(v) for v in spec)
+                except (TypeError, ValueError):
+                    raise ValueError(f"grid[{name!r}] = {spec!r}: expected (start, stop, step)") from None
+                axes.append((name, start, stop, step))
+            swept = [self._index(a[0], "grid") for a in axes]
+        moments = self._moments(moment_arms, swept)
+        raw = self._inner._sweep(axes, moments, device, CHUNK_POSES)
+        return Evaluation(raw, self, moments, True)
+
+
+def evaluate_cases(cases: Sequence[Mapping[str, Any]], *, device: str = "cpu") -> List[Dict[str, Any]]:
+    """Single wrapping cases, as ``musclewrap eval`` takes them, as Python dicts in and out.
+
+    Each case: ``{"id": ..., "obstacle": {"type": "sphere", "radius": 0.02, "frame": {...}},
+    "p": [x, y, z], "s": [x, y, z]}`` (README, "musclewrap eval"). Each answer, in order:
+    ``{"id", "length", "status", "pierces", "points", "segments", ...}``, or
+    ``{"id", "error"}`` naming the field and the value for a case that cannot be evaluated: one
+    bad case never stops the others. ``device="gpu"`` runs the sphere and cylinder cases on the
+    GPU in f32.
+    """
+    answers: List[Optional[Dict[str, Any]]] = [None] * len(cases)
+    texts, where = [], []
+    for k, case in enumerate(cases):
+        try:
+            texts.append(json.dumps(case, allow_nan=True))
+            where.append(k)
+        except (TypeError, ValueError) as e:
+            case_id = case.get("id") if isinstance(case, Mapping) else None
+            answers[k] = {"id": case_id, "error": f"cases[{k}]: not a JSON case ({e})"}
+    for k, text in zip(where, _musclewrap._eval_json(texts, device)):
+        answers[k] = json.loads(text)
+    return answers  # type: ignore[return-value]

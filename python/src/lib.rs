@@ -1,0 +1,464 @@
+//! `musclewrap._musclewrap`, the compiled half of the Python module: a thin layer over the
+//! musclewrap crate. The package's Python half (`musclewrap/__init__.py`) builds the public
+//! API on it: it turns names into coordinate indices and dicts into columns, and wraps the
+//! dicts of numpy arrays that come back. Every evaluation runs with the GIL released; every
+//! library error becomes a Python exception that carries its message (the field and value).
+
+use std::sync::{Arc, Mutex};
+
+use musclewrap::evaluate::gpu::cases::CasePipelines;
+use musclewrap::evaluate::gpu::GpuContext;
+use musclewrap::evaluate::{Collected, DeviceChoice, Evaluator};
+use musclewrap::model::file::check_grid;
+use musclewrap::model::{file, osim, CoordinateKind, GridAxis, Model as RustModel};
+use musclewrap::output::jsonl::{error_json, eval_cases, parse_case};
+use musclewrap::poses::{parse_grid_arg, ArrayRows, Grid, PoseSource};
+use musclewrap::Error;
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyReadonlyArray2};
+use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+pyo3::create_exception!(
+    _musclewrap,
+    ModelError,
+    PyValueError,
+    "A model (TOML or OpenSim .osim) that does not describe a valid model; the message names the file, and the line where the file has one."
+);
+pyo3::create_exception!(_musclewrap, GpuError, PyRuntimeError, "The GPU could not do what was asked.");
+
+/// The library's error as the Python exception a user would catch.
+fn py_err(e: Error) -> PyErr {
+    let message = e.to_string();
+    match e {
+        Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+            PyFileNotFoundError::new_err(message)
+        }
+        Error::Io { .. } => PyOSError::new_err(message),
+        Error::Model { .. } | Error::Osim { .. } => ModelError::new_err(message),
+        Error::Gpu(_) => GpuError::new_err(message),
+        Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+        Error::Plot(_) => PyRuntimeError::new_err(message),
+        Error::InvalidInput { .. } | Error::Parse { .. } | Error::Poses { .. } => PyValueError::new_err(message),
+    }
+}
+
+/// How the model was made, so that a pickled one is made again the same way.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Embedded,
+    Toml,
+    Osim,
+}
+
+impl Kind {
+    fn as_str(self) -> &'static str {
+        match self {
+            Kind::Embedded => "embedded",
+            Kind::Toml => "toml",
+            Kind::Osim => "osim",
+        }
+    }
+}
+
+/// A model and what it was made from (its text, for files: a pickled model needs no file).
+#[pyclass(frozen, module = "musclewrap._musclewrap", name = "Model")]
+struct PyModel {
+    model: Arc<RustModel>,
+    kind: Kind,
+    /// The embedded model's name, or the file as the user gave it.
+    source: String,
+    /// A file's text (empty for an embedded model).
+    text: String,
+    skip_unsupported: bool,
+    /// What the OpenSim reader noted, and where OpenSim's own answer differs by design.
+    notes: Vec<String>,
+}
+
+/// What [`PyModel::_rebuild`] takes: the kind, the source, a file's text, `skip_unsupported`.
+type Recipe = (String, String, String, bool);
+
+const EMBEDDED: [&str; 2] = ["k2_shoulder", "garner_elbow"];
+
+impl PyModel {
+    fn build(kind: Kind, source: String, text: String, skip_unsupported: bool) -> Result<PyModel, Error> {
+        let (model, notes) = match kind {
+            Kind::Embedded => match source.as_str() {
+                "k2_shoulder" => (file::k2_shoulder()?, Vec::new()),
+                "garner_elbow" => (file::garner_elbow()?, Vec::new()),
+                other => {
+                    return Err(Error::invalid(
+                        "name_or_path",
+                        other,
+                        format!(
+                            "neither a model file nor an embedded model (the embedded ones: {})",
+                            EMBEDDED.join(", ")
+                        ),
+                    ))
+                }
+            },
+            Kind::Toml => (file::from_str(&text, &source)?, Vec::new()),
+            Kind::Osim => {
+                let (model, import) = osim::from_str(&text, &source, osim::Options { skip_unsupported })?;
+                let differences = import.differences.iter().map(|d| format!("differs from OpenSim: {d}"));
+                (model, import.notes.iter().cloned().chain(differences).collect())
+            }
+        };
+        Ok(PyModel { model: Arc::new(model), kind, source, text, skip_unsupported, notes })
+    }
+}
+
+fn device_choice(device: &str) -> PyResult<DeviceChoice> {
+    match device {
+        "auto" => Ok(DeviceChoice::Auto),
+        "cpu" => Ok(DeviceChoice::Cpu),
+        "gpu" => Ok(DeviceChoice::Gpu),
+        other => Err(PyValueError::new_err(format!("device = {other:?}: must be \"auto\", \"cpu\" or \"gpu\""))),
+    }
+}
+
+/// A coordinate's value inside the model in the unit the caller uses: degrees for an angle
+/// (`degrees`), else as it is.
+fn outside(kind: CoordinateKind, v: f64, degrees: bool) -> f64 {
+    match (kind, degrees) {
+        (CoordinateKind::Rotational, true) => v.to_degrees(),
+        _ => v,
+    }
+}
+
+/// Poses to evaluate, as they cross into the run without the GIL.
+enum Poses {
+    Rows(ArrayRows),
+    Grid(Grid),
+}
+
+/// What a run came to, before it becomes Python objects.
+struct Run {
+    collected: Collected,
+    moments: usize,
+    adapter: Option<String>,
+    gpu_kernel: Option<&'static str>,
+    gpu_fallbacks: usize,
+    on_gpu: Vec<bool>,
+    notes: Vec<String>,
+}
+
+impl PyModel {
+    /// Evaluates every pose of `source` with the GIL released, Ctrl-C checked between chunks.
+    fn run(
+        &self,
+        py: Python<'_>,
+        poses: Poses,
+        given: Vec<usize>,
+        moments: Vec<usize>,
+        device: DeviceChoice,
+        chunk_poses: usize,
+    ) -> PyResult<Run> {
+        let model = Arc::clone(&self.model);
+        let signal: Mutex<Option<PyErr>> = Mutex::new(None);
+        let result = py.detach(|| -> Result<Run, Error> {
+            let mut source = match poses {
+                Poses::Rows(rows) => PoseSource::Rows(Box::new(rows)),
+                Poses::Grid(grid) => PoseSource::Grid(grid),
+            };
+            let lines = model.lines();
+            let mut ev =
+                Evaluator::new_on_shared_device(&model, lines, device, chunk_poses, &moments)?.with_given(&given);
+            let collected = ev.collect(&mut source, chunk_poses, |_| {
+                // A pending Ctrl-C (seen on the main thread only) ends the run.
+                Python::attach(|py| py.check_signals()).map_err(|e| {
+                    *signal.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(e);
+                    Error::Interrupted
+                })
+            })?;
+            Ok(Run {
+                collected,
+                moments: moments.len(),
+                adapter: ev.adapter().map(|a| a.to_string()),
+                gpu_kernel: ev.gpu_kernel(),
+                gpu_fallbacks: ev.gpu_fallbacks(),
+                on_gpu: ev.on_gpu(),
+                notes: ev.notes().to_vec(),
+            })
+        });
+        match result {
+            Ok(run) => Ok(run),
+            Err(Error::Interrupted) => {
+                Err(signal.into_inner().ok().flatten().unwrap_or_else(|| PyKeyboardInterrupt::new_err("interrupted")))
+            }
+            Err(e) => Err(py_err(e)),
+        }
+    }
+
+    /// A run's results as a dict of numpy arrays and plain values.
+    fn results<'py>(&self, py: Python<'py>, run: Run, degrees: bool) -> PyResult<Bound<'py, PyDict>> {
+        let Run { collected, moments, adapter, gpu_kernel, gpu_fallbacks, on_gpu, notes } = run;
+        let Collected { mut poses, batch, rhythm } = collected;
+        let (n, lines, coordinates) = (batch.n_poses, batch.n_lines, self.model.coordinates.len());
+        let shape_err = |e: numpy::ndarray::ShapeError| PyRuntimeError::new_err(format!("result shape: {e}"));
+        for row in poses.chunks_exact_mut(coordinates.max(1)) {
+            for (v, c) in row.iter_mut().zip(&self.model.coordinates) {
+                *v = outside(c.kind, *v, degrees);
+            }
+        }
+        let d = PyDict::new(py);
+        d.set_item("lengths", Array2::from_shape_vec((n, lines), batch.lengths).map_err(shape_err)?.into_pyarray(py))?;
+        d.set_item("status", Array2::from_shape_vec((n, lines), batch.status).map_err(shape_err)?.into_pyarray(py))?;
+        d.set_item("flags", Array2::from_shape_vec((n, lines), batch.flags).map_err(shape_err)?.into_pyarray(py))?;
+        let arms = Array3::from_shape_vec((n, lines, moments), batch.moment_arms).map_err(shape_err)?;
+        d.set_item("moment_arms", arms.into_pyarray(py))?;
+        d.set_item("poses", Array2::from_shape_vec((n, coordinates), poses).map_err(shape_err)?.into_pyarray(py))?;
+        let rhythm = match rhythm.is_empty() {
+            true => None,
+            false => {
+                let rows: Vec<f64> = rhythm
+                    .iter()
+                    .flat_map(|p| [p.distances[0], p.distances[1], p.adjustment.to_degrees(), p.keep_error])
+                    .collect();
+                Some(Array2::from_shape_vec((rhythm.len(), 4), rows).map_err(shape_err)?.into_pyarray(py))
+            }
+        };
+        d.set_item("rhythm", rhythm)?;
+        d.set_item("adapter", adapter)?;
+        d.set_item("gpu_kernel", gpu_kernel)?;
+        d.set_item("gpu_fallbacks", gpu_fallbacks)?;
+        d.set_item("on_gpu", on_gpu)?;
+        d.set_item("notes", notes)?;
+        Ok(d)
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    /// Loads `name_or_path`: an embedded model by name, a model file (.toml) or an OpenSim model
+    /// (.osim). The file is read once; the model keeps its text.
+    #[staticmethod]
+    #[pyo3(signature = (name_or_path, skip_unsupported = false))]
+    fn load(name_or_path: std::path::PathBuf, skip_unsupported: bool) -> PyResult<PyModel> {
+        let source = name_or_path.to_string_lossy().into_owned();
+        // A name that is no file and has no extension: an embedded model (or an error that
+        // lists them).
+        if !name_or_path.exists() && (EMBEDDED.contains(&source.as_str()) || name_or_path.extension().is_none()) {
+            return PyModel::build(Kind::Embedded, source, String::new(), false).map_err(py_err);
+        }
+        let text = std::fs::read_to_string(&name_or_path)
+            .map_err(|source_err| py_err(Error::Io { path: source.clone(), source: source_err }))?;
+        let osim = name_or_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("osim"));
+        let kind = if osim { Kind::Osim } else { Kind::Toml };
+        PyModel::build(kind, source, text, skip_unsupported).map_err(py_err)
+    }
+
+    /// Makes a model again from what [`PyModel::__reduce__`] kept.
+    #[staticmethod]
+    fn _rebuild(kind: &str, source: String, text: String, skip_unsupported: bool) -> PyResult<PyModel> {
+        let kind = match kind {
+            "embedded" => Kind::Embedded,
+            "toml" => Kind::Toml,
+            "osim" => Kind::Osim,
+            other => return Err(PyValueError::new_err(format!("kind = {other:?}: not a kind of model source"))),
+        };
+        PyModel::build(kind, source, text, skip_unsupported).map_err(py_err)
+    }
+
+    /// Pickling: the model is made again from its source (the embedded name, or the file's
+    /// text as it was read), not from its tables.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Recipe)> {
+        let m = slf.get();
+        let rebuild = slf.get_type().getattr("_rebuild")?;
+        Ok((rebuild, (m.kind.as_str().to_string(), m.source.clone(), m.text.clone(), m.skip_unsupported)))
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+
+    #[getter]
+    fn source(&self) -> String {
+        self.source.clone()
+    }
+
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.kind.as_str()
+    }
+
+    #[getter]
+    fn units(&self) -> &'static str {
+        self.model.units.as_str()
+    }
+
+    #[getter]
+    fn notes(&self) -> Vec<String> {
+        self.notes.clone()
+    }
+
+    /// One dict a coordinate, in the model's order; values in degrees for an angle.
+    #[getter]
+    fn coordinates<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let m = &self.model;
+        m.coordinates
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let d = PyDict::new(py);
+                d.set_item("name", &c.name)?;
+                d.set_item("kind", c.kind.as_str())?;
+                d.set_item("unit", c.file_unit(m.units))?;
+                d.set_item("default", outside(c.kind, c.default, true))?;
+                d.set_item("min", outside(c.kind, c.min, true))?;
+                d.set_item("max", outside(c.kind, c.max, true))?;
+                d.set_item("locked", c.locked)?;
+                d.set_item("clamped", c.clamped)?;
+                d.set_item("driver", m.is_driver(i))?;
+                d.set_item("body", &m.bodies[c.body].name)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// One dict a line, as lines.csv has them.
+    #[getter]
+    fn lines<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let m = &self.model;
+        m.lines()
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let (o, s) = l.end_bodies();
+                let d = PyDict::new(py);
+                d.set_item("line", i)?;
+                d.set_item("muscle", &m.muscles[l.muscle].name)?;
+                d.set_item("line_in_muscle", l.index_in_muscle)?;
+                d.set_item("obstacle_set", l.obstacle_set(m))?;
+                d.set_item("origin_body", &m.bodies[o].name)?;
+                d.set_item("insertion_body", &m.bodies[s].name)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    #[getter]
+    fn muscles(&self) -> Vec<String> {
+        self.model.muscles.iter().map(|m| m.name.clone()).collect()
+    }
+
+    /// The coordinates of the model's own sweep (`[sweep]`), in its order.
+    #[getter]
+    fn sweep_coordinates(&self) -> Vec<usize> {
+        self.model.sweep.iter().map(|a| a.coordinate).collect()
+    }
+
+    /// Evaluates every line at the poses `values` ((n, len(columns)), the columns model
+    /// coordinates; the others at their defaults), with moment arms about `moments`, the pose
+    /// rule taking the coordinates `columns` as given.
+    #[pyo3(signature = (columns, values, degrees, moments, device, chunk_poses))]
+    #[allow(clippy::too_many_arguments)] // the Python call's arguments, one parameter each
+    fn _evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        columns: Vec<usize>,
+        values: PyReadonlyArray2<'py, f64>,
+        degrees: bool,
+        moments: Vec<usize>,
+        device: &str,
+        chunk_poses: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let device = device_choice(device)?;
+        let array = values.as_array();
+        if array.ncols() != columns.len() {
+            return Err(PyValueError::new_err(format!(
+                "poses has {} columns for {} coordinates",
+                array.ncols(),
+                columns.len()
+            )));
+        }
+        let flat: Vec<f64> = array.iter().copied().collect();
+        let rows = ArrayRows::new(&self.model, columns.clone(), &flat, degrees).map_err(py_err)?;
+        let run = self.run(py, Poses::Rows(rows), columns, moments, device, chunk_poses)?;
+        self.results(py, run, degrees)
+    }
+
+    /// Evaluates every line over a grid: `axes` as (coordinate, start, stop, step) in degrees
+    /// for an angle, or the model's own sweep when None; moment arms about `moments`.
+    #[pyo3(signature = (axes, moments, device, chunk_poses))]
+    fn _sweep<'py>(
+        &self,
+        py: Python<'py>,
+        axes: Option<Vec<(String, f64, f64, f64)>>,
+        moments: Vec<usize>,
+        device: &str,
+        chunk_poses: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let device = device_choice(device)?;
+        let axes: Vec<GridAxis> = match axes {
+            None if self.model.sweep.is_empty() => {
+                return Err(PyValueError::new_err(format!(
+                    "the model {} has no [sweep]: give grid={{name: (start, stop, step)}}",
+                    self.source
+                )))
+            }
+            None => self.model.sweep.clone(),
+            Some(axes) => axes
+                .iter()
+                .map(|(name, start, stop, step)| parse_grid_arg(&self.model, &format!("{name}={start}:{stop}:{step}")))
+                .collect::<Result<_, Error>>()
+                .map_err(py_err)?,
+        };
+        check_grid(&self.model, &axes).map_err(|m| PyValueError::new_err(format!("grid: {m}")))?;
+        let given: Vec<usize> = axes.iter().map(|a| a.coordinate).collect();
+        let grid = Grid::new(&self.model, axes);
+        let run = self.run(py, Poses::Grid(grid), given, moments, device, chunk_poses)?;
+        self.results(py, run, true)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "musclewrap.Model({:?}: {}, {} coordinates, {} muscles, {} lines)",
+            self.source,
+            self.model.name,
+            self.model.coordinates.len(),
+            self.model.muscles.len(),
+            self.model.lines().len()
+        )
+    }
+}
+
+/// Answers `musclewrap eval` cases, one JSON text each, in order: a result's or an error's
+/// JSON text each (the error names the field and the value). With `device` "gpu", sphere and
+/// cylinder cases run on the GPU in f32, the others on the f64 reference.
+#[pyfunction]
+#[pyo3(signature = (cases, device = "cpu"))]
+fn _eval_json(py: Python<'_>, cases: Vec<String>, device: &str) -> PyResult<Vec<String>> {
+    let gpu = match device {
+        "cpu" => false,
+        "gpu" => true,
+        other => return Err(PyValueError::new_err(format!("device = {other:?}: must be \"cpu\" or \"gpu\""))),
+    };
+    py.detach(|| -> Result<Vec<String>, Error> {
+        let block: Vec<((), Result<_, serde_json::Value>)> =
+            cases.iter().map(|text| ((), parse_case(text).map_err(|(id, e)| error_json(&id, &e)))).collect();
+        let answers = match gpu {
+            false => eval_cases(&block, None)?,
+            true => {
+                let ctx = GpuContext::shared_from_env()?
+                    .ok_or_else(|| Error::Gpu("no GPU adapter found (use device=\"cpu\")".into()))?;
+                let pipes = CasePipelines::new(&ctx)?;
+                eval_cases(&block, Some((&ctx, &pipes)))?
+            }
+        };
+        Ok(answers.into_iter().map(|a| a.unwrap_or_else(|e| e).to_string()).collect())
+    })
+    .map_err(py_err)
+}
+
+#[pymodule]
+fn _musclewrap(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyModel>()?;
+    m.add_function(wrap_pyfunction!(_eval_json, m)?)?;
+    m.add("ModelError", m.py().get_type::<ModelError>())?;
+    m.add("GpuError", m.py().get_type::<GpuError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -204,7 +204,7 @@ fn poses_in_memory_collect_whole_and_name_their_bad_values() {
     let degrees: Vec<f64> = (0..24).map(|k| 5.0 + 5.0 * k as f64).collect();
     let mut whole = None;
     for chunk in [1, 7, 1000] {
-        let rows = ArrayRows::new(&m, vec![th], &degrees, true).unwrap();
+        let rows = ArrayRows::new(&m, vec![th], degrees.clone(), 24, true).unwrap();
         assert_eq!(rows.len(), 24);
         let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, chunk, &[th]).unwrap();
         let mut heard = Vec::new();
@@ -228,21 +228,22 @@ fn poses_in_memory_collect_whole_and_name_their_bad_values() {
     let whole = whole.unwrap();
     assert_eq!(whole.batch, from_grid.batch, "the same poses from a grid");
     let radians: Vec<f64> = degrees.iter().map(|d| d.to_radians()).collect();
-    let rows = ArrayRows::new(&m, vec![th], &radians, false).unwrap();
+    let rows = ArrayRows::new(&m, vec![th], radians, 24, false).unwrap();
     let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[th]).unwrap();
     let c = ev.collect(&mut PoseSource::Rows(Box::new(rows)), 64, |_| Ok(())).unwrap();
     for (a, b) in c.batch.lengths.iter().zip(&whole.batch.lengths) {
         assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
     }
     // An error from the caller between chunks ends the run with it.
-    let rows = ArrayRows::new(&m, vec![th], &degrees, true).unwrap();
+    let rows = ArrayRows::new(&m, vec![th], degrees.clone(), 24, true).unwrap();
     let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 8, &[th]).unwrap();
     let stopped = ev.collect(&mut PoseSource::Rows(Box::new(rows)), 8, |_| Err(musclewrap::Error::Interrupted));
     assert!(matches!(stopped, Err(musclewrap::Error::Interrupted)));
 
     let gh = m.coordinate("gh_elevation").unwrap();
     let err = |cols: Vec<usize>, values: &[f64], degrees: bool| {
-        ArrayRows::new(&m, cols, values, degrees).err().unwrap().to_string()
+        let rows = values.len() / cols.len().max(1);
+        ArrayRows::new(&m, cols, values.to_vec(), rows, degrees).err().unwrap().to_string()
     };
     assert_eq!(
         err(vec![th, gh], &[1.0, 2.0, 3.0, f64::NAN], true),
@@ -253,7 +254,15 @@ fn poses_in_memory_collect_whole_and_name_their_bad_values() {
         err(vec![th], &[1e5], false).contains("poses[0, 0] (th_elevation) = 100000:"),
         "radians beyond 1e6 degrees"
     );
-    assert_eq!(err(vec![th, gh], &[1.0, 2.0, 3.0], true), "poses = 3 values: not a whole number of rows of 2 columns");
+    assert_eq!(err(vec![th, gh], &[1.0, 2.0, 3.0], true), "poses = 3 values: expected 1 poses × 2 columns");
     assert_eq!(err(vec![th, th], &[1.0, 2.0], true), "columns[1] = th_elevation: appears twice");
     assert_eq!(err(vec![40], &[1.0], true), "columns[0] = 40: the model has 12 coordinates");
+    // Poses outside a range are kept, and said.
+    let rows = ArrayRows::new(&m, vec![th], vec![100.0, 200.0, 300.0], 3, true).unwrap();
+    assert_eq!(rows.out_of_range().len(), 1);
+    assert!(rows.out_of_range()[0].contains("th_elevation goes from 100.000 to 300.000 degrees (2 of 3 poses)"));
+    // A model's every coordinate at its default: rows with no columns.
+    let rows = ArrayRows::new(&m, vec![], vec![], 3, true).unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[]).unwrap();
+    assert_eq!(ev.collect(&mut PoseSource::Rows(Box::new(rows)), 64, |_| Ok(())).unwrap().batch.n_poses, 3);
 }

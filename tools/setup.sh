@@ -4,6 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked
+if ! python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))'; then
+  echo "tools/setup.sh: the tests' pinned packages (python/requirements-test.txt) need Python 3.11 or newer; python3 is $(python3 --version 2>&1)" >&2
+  exit 1
+fi
 python3 -m venv .venv
 .venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
 .venv/bin/pip install --quiet --disable-pip-version-check ./python

@@ -8,6 +8,7 @@ if [ ! -x .venv/bin/python ]; then
   exit 1
 fi
 # The module rebuilt from the code as it stands (a wheel from before a change would test old
-# code); cargo rebuilds only what changed.
+# code) by the venv's own maturin; cargo rebuilds only what changed.
+export PATH="$PWD/.venv/bin:$PATH"
 .venv/bin/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation --force-reinstall ./python
 .venv/bin/python -m pytest python/tests -q

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -85,7 +86,10 @@ class Evaluation:
         on_gpu: for each line, whether it ran on the GPU.
         gpu_kernel: "lean", "full" or None; gpu_fallbacks: GPU answers evaluated again on the
             CPU (outside what f32 holds).
-        notes: what the caller should know about where the lines ran.
+        notes: what the caller should know: where the lines ran, and where the poses leave a
+            coordinate's range (each also given as a UserWarning).
+        degrees: whether the angles of ``poses`` are in degrees (else radians), as the call
+            gave them.
     """
 
     __slots__ = (
@@ -121,7 +125,7 @@ class Evaluation:
         self.on_gpu: List[bool] = list(raw["on_gpu"])
         self.gpu_kernel: Optional[str] = raw["gpu_kernel"]
         self.gpu_fallbacks: int = raw["gpu_fallbacks"]
-        self.notes: List[str] = list(raw["notes"])
+        self.notes: List[str] = list(raw["notes"]) + list(raw["warnings"])
         self.degrees: bool = degrees
 
     def __len__(self) -> int:
@@ -140,12 +144,16 @@ class Model:
 
     Made by :meth:`Model.load`. Models pickle (they are made again from their source: the
     embedded name, or the text of the file as it was read), so multiprocessing, Dask and Ray
-    can ship them to workers; one model may be evaluated from several threads at once.
+    can ship them to workers; one model may be evaluated from several threads at once. A
+    process forked from one that had evaluated makes its own threads (and, for the GPU, opens
+    its own device); multiprocessing's "spawn" and "forkserver" start methods need nothing.
     """
 
     __slots__ = ("_inner",)
 
     def __init__(self, inner: "_musclewrap.Model"):
+        if not isinstance(inner, _musclewrap.Model):
+            raise TypeError(f"Model({inner!r}): models are made by musclewrap.Model.load(name_or_path)")
         self._inner = inner
 
     @classmethod
@@ -153,8 +161,10 @@ class Model:
         """Loads a model: ``"k2_shoulder"`` or ``"garner_elbow"`` (embedded), a model file
         (``.toml``, docs/model-format.md) or an OpenSim model (``.osim``).
 
-        ``skip_unsupported`` leaves out of the paths the OpenSim wrap objects musclewrap cannot
-        wrap (with a note each, ``model.notes``) instead of refusing the model.
+        ``skip_unsupported`` (OpenSim models) leaves out of the paths the wrap objects musclewrap
+        cannot wrap (with a note each, ``model.notes``) instead of refusing the model.
+
+        A name is read as the command line reads MODEL: an embedded name first, then a file.
 
         Raises FileNotFoundError for a missing file, ModelError (a ValueError) for a model that
         is not valid, naming the file and the line, ValueError for an unknown embedded name.
@@ -251,39 +261,44 @@ class Model:
         to move the shoulder by its rhythm give its drivers as named columns.
 
         ``moment_arms``: None (none), ``"swept"`` (about the coordinates the poses give: the
-        dict's columns, or every coordinate for an array), or a list of coordinate names.
+        dict's columns, or every coordinate for an array), a coordinate's name, or a list of
+        names.
 
         ``device``: "auto" (a hardware GPU when there is one, else the CPU), "cpu" or "gpu".
 
         Raises ValueError for a wrong shape, a value that is not finite or beyond 1e6 degrees
         (naming its row and column), an unknown coordinate or device; GpuError when "gpu" finds
-        no adapter.
+        no adapter. Poses outside a coordinate's range are evaluated, with a UserWarning that
+        says how many and where (as the command line warns).
         """
-        if hasattr(poses, "keys") and not isinstance(poses, np.ndarray):
-            names = list(poses.keys())
+        names = _column_names(poses)
+        if names is not None:
             columns = [self._index(name, "poses column") for name in names]
+            if not columns:
+                raise ValueError("poses: no columns (name at least one coordinate, or give an array)")
             values_list = []
             for name in names:
                 try:
                     col = np.asarray(poses[name], dtype=np.float64)
                 except (TypeError, ValueError) as e:
                     raise ValueError(f"poses[{name!r}]: not numbers ({e})") from None
-                if col.ndim != 1:
+                if col.ndim > 1:
                     raise ValueError(f"poses[{name!r}] has shape {col.shape}: expected one value a pose, (n,)")
                 values_list.append(col)
-            lengths = {len(c) for c in values_list}
-            if len(lengths) > 1:
-                sizes = ", ".join(f"{n!r}: {len(c)}" for n, c in zip(names, values_list))
-                raise ValueError(f"poses: the columns differ in length ({sizes})")
-            n = lengths.pop() if lengths else 0
-            values = np.column_stack(values_list) if values_list else np.zeros((n, 0))
+            if all(c.ndim == 0 for c in values_list):
+                values_list = [c.reshape(1) for c in values_list]  # one pose: a dict of numbers, a Series
+            sizes = {c.shape[0] if c.ndim else -1 for c in values_list}
+            if len(sizes) > 1:
+                shown = ", ".join(f"{n!r}: {c.shape[0] if c.ndim else 'one number'}" for n, c in zip(names, values_list))
+                raise ValueError(f"poses: the columns differ in length ({shown})")
+            values = np.column_stack(values_list)
         else:
             n_c = len(self.coordinate_names)
             try:
                 values = np.asarray(poses, dtype=np.float64)
             except (TypeError, ValueError) as e:
                 raise ValueError(f"poses: not an array of numbers ({e})") from None
-            if values.ndim == 1 and values.shape[0] == n_c:
+            if values.ndim == 1 and values.shape[0] == n_c and n_c > 0:
                 values = values.reshape(1, n_c)
             if values.ndim != 2 or values.shape[1] != n_c:
                 raise ValueError(
@@ -293,6 +308,7 @@ class Model:
             columns = list(range(n_c))
         moments = self._moments(moment_arms, columns)
         raw = self._inner._evaluate(columns, values, bool(degrees), moments, device, CHUNK_POSES)
+        _warn(raw)
         return Evaluation(raw, self, moments, bool(degrees))
 
     def sweep(
@@ -325,7 +341,32 @@ class Model:
             swept = [self._index(a[0], "grid") for a in axes]
         moments = self._moments(moment_arms, swept)
         raw = self._inner._sweep(axes, moments, device, CHUNK_POSES)
+        _warn(raw)
         return Evaluation(raw, self, moments, True)
+
+
+def _column_names(poses: Any) -> Optional[List[str]]:
+    """The column names of named poses (a dict or other mapping, a pandas DataFrame or Series,
+    a table with ``columns`` or ``column_names``, a structured array), or None for an array."""
+    if isinstance(poses, np.ndarray):
+        return list(poses.dtype.names) if poses.dtype.names else None
+    for attribute in ("keys", "columns", "column_names"):
+        if hasattr(poses, attribute):
+            names = getattr(poses, attribute)
+            return [str(n) for n in (names() if callable(names) else names)]
+    return None
+
+
+def _warn(raw: Dict[str, Any]) -> None:
+    for message in raw["warnings"]:
+        warnings.warn(f"musclewrap: {message}", UserWarning, stacklevel=3)
+
+
+def _plain(value: Any) -> Any:
+    """numpy values as JSON takes them (for evaluate_cases)."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
 
 
 def evaluate_cases(cases: Sequence[Mapping[str, Any]], *, device: str = "cpu") -> List[Dict[str, Any]]:
@@ -335,14 +376,15 @@ def evaluate_cases(cases: Sequence[Mapping[str, Any]], *, device: str = "cpu") -
     "p": [x, y, z], "s": [x, y, z]}`` (README, "musclewrap eval"). Each answer, in order:
     ``{"id", "length", "status", "pierces", "points", "segments", ...}``, or
     ``{"id", "error"}`` naming the field and the value for a case that cannot be evaluated: one
-    bad case never stops the others. ``device="gpu"`` runs the sphere and cylinder cases on the
-    GPU in f32.
+    bad case never stops the others. numpy arrays and numbers may stand for lists and numbers.
+    ``device``: "cpu" (the f64 reference) or "gpu" (the sphere and cylinder cases on the GPU in
+    f32, the others on the reference), as ``musclewrap eval --device``.
     """
     answers: List[Optional[Dict[str, Any]]] = [None] * len(cases)
     texts, where = [], []
     for k, case in enumerate(cases):
         try:
-            texts.append(json.dumps(case, allow_nan=True))
+            texts.append(json.dumps(case, allow_nan=True, default=_plain))
             where.append(k)
         except (TypeError, ValueError) as e:
             case_id = case.get("id") if isinstance(case, Mapping) else None

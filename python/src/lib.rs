@@ -9,14 +9,17 @@ use std::sync::{Arc, Mutex};
 use musclewrap::evaluate::gpu::cases::CasePipelines;
 use musclewrap::evaluate::gpu::GpuContext;
 use musclewrap::evaluate::{Collected, DeviceChoice, Evaluator};
-use musclewrap::model::file::check_grid;
+use musclewrap::model::file::{check_grid, grid_axis, RawGridAxis};
 use musclewrap::model::{file, osim, CoordinateKind, GridAxis, Model as RustModel};
 use musclewrap::output::jsonl::{error_json, eval_cases, parse_case};
-use musclewrap::poses::{parse_grid_arg, ArrayRows, Grid, PoseSource};
+use musclewrap::poses::{out_of_range, ArrayRows, Grid, PoseSource};
 use musclewrap::Error;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray2};
-use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyOSError, PyPermissionError, PyRuntimeError,
+    PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -32,10 +35,12 @@ pyo3::create_exception!(_musclewrap, GpuError, PyRuntimeError, "The GPU could no
 fn py_err(e: Error) -> PyErr {
     let message = e.to_string();
     match e {
-        Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(message)
-        }
-        Error::Io { .. } => PyOSError::new_err(message),
+        Error::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+            std::io::ErrorKind::IsADirectory => PyIsADirectoryError::new_err(message),
+            _ => PyOSError::new_err(message),
+        },
         Error::Model { .. } | Error::Osim { .. } => ModelError::new_err(message),
         Error::Gpu(_) => GpuError::new_err(message),
         Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
@@ -144,7 +149,39 @@ struct Run {
     notes: Vec<String>,
 }
 
+/// The threads a process evaluates on: rayon's pool, made again in a process forked from one
+/// that had made it (its threads do not survive a fork: a child would wait on them for ever).
+fn pool() -> PyResult<Arc<rayon::ThreadPool>> {
+    static POOL: Mutex<Option<(u32, Arc<rayon::ThreadPool>)>> = Mutex::new(None);
+    let mut pool = POOL.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let pid = std::process::id();
+    match pool.as_ref() {
+        Some((p, threads)) if *p == pid => Ok(Arc::clone(threads)),
+        stale => {
+            if let Some(parents) = stale.cloned() {
+                std::mem::forget(parents); // the parent's threads: never joined here
+            }
+            let built = rayon::ThreadPoolBuilder::new().build();
+            let threads =
+                Arc::new(built.map_err(|e| PyRuntimeError::new_err(format!("no threads to evaluate on: {e}")))?);
+            *pool = Some((pid, Arc::clone(&threads)));
+            Ok(threads)
+        }
+    }
+}
+
 impl PyModel {
+    /// Moment-arm coordinates must be the model's.
+    fn check_moments(&self, moments: &[usize]) -> PyResult<()> {
+        let n = self.model.coordinates.len();
+        match moments.iter().position(|&m| m >= n) {
+            Some(k) => {
+                Err(PyValueError::new_err(format!("moments[{k}] = {}: the model has {n} coordinates", moments[k])))
+            }
+            None => Ok(()),
+        }
+    }
+
     /// Evaluates every pose of `source` with the GIL released, Ctrl-C checked between chunks.
     fn run(
         &self,
@@ -157,29 +194,32 @@ impl PyModel {
     ) -> PyResult<Run> {
         let model = Arc::clone(&self.model);
         let signal: Mutex<Option<PyErr>> = Mutex::new(None);
+        let threads = pool()?;
         let result = py.detach(|| -> Result<Run, Error> {
-            let mut source = match poses {
-                Poses::Rows(rows) => PoseSource::Rows(Box::new(rows)),
-                Poses::Grid(grid) => PoseSource::Grid(grid),
-            };
-            let lines = model.lines();
-            let mut ev =
-                Evaluator::new_on_shared_device(&model, lines, device, chunk_poses, &moments)?.with_given(&given);
-            let collected = ev.collect(&mut source, chunk_poses, |_| {
-                // A pending Ctrl-C (seen on the main thread only) ends the run.
-                Python::attach(|py| py.check_signals()).map_err(|e| {
-                    *signal.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(e);
-                    Error::Interrupted
+            threads.install(|| {
+                let mut source = match poses {
+                    Poses::Rows(rows) => PoseSource::Rows(Box::new(rows)),
+                    Poses::Grid(grid) => PoseSource::Grid(grid),
+                };
+                let lines = model.lines();
+                let mut ev =
+                    Evaluator::new_on_shared_device(&model, lines, device, chunk_poses, &moments)?.with_given(&given);
+                let collected = ev.collect(&mut source, chunk_poses, |_| {
+                    // A pending Ctrl-C (seen on the main thread only) ends the run.
+                    Python::attach(|py| py.check_signals()).map_err(|e| {
+                        *signal.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(e);
+                        Error::Interrupted
+                    })
+                })?;
+                Ok(Run {
+                    collected,
+                    moments: moments.len(),
+                    adapter: ev.adapter().map(|a| a.to_string()),
+                    gpu_kernel: ev.gpu_kernel(),
+                    gpu_fallbacks: ev.gpu_fallbacks(),
+                    on_gpu: ev.on_gpu(),
+                    notes: ev.notes().to_vec(),
                 })
-            })?;
-            Ok(Run {
-                collected,
-                moments: moments.len(),
-                adapter: ev.adapter().map(|a| a.to_string()),
-                gpu_kernel: ev.gpu_kernel(),
-                gpu_fallbacks: ev.gpu_fallbacks(),
-                on_gpu: ev.on_gpu(),
-                notes: ev.notes().to_vec(),
             })
         });
         match result {
@@ -192,7 +232,13 @@ impl PyModel {
     }
 
     /// A run's results as a dict of numpy arrays and plain values.
-    fn results<'py>(&self, py: Python<'py>, run: Run, degrees: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn results<'py>(
+        &self,
+        py: Python<'py>,
+        run: Run,
+        degrees: bool,
+        warnings: Vec<String>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let Run { collected, moments, adapter, gpu_kernel, gpu_fallbacks, on_gpu, notes } = run;
         let Collected { mut poses, batch, rhythm } = collected;
         let (n, lines, coordinates) = (batch.n_poses, batch.n_lines, self.model.coordinates.len());
@@ -225,6 +271,7 @@ impl PyModel {
         d.set_item("gpu_fallbacks", gpu_fallbacks)?;
         d.set_item("on_gpu", on_gpu)?;
         d.set_item("notes", notes)?;
+        d.set_item("warnings", warnings)?;
         Ok(d)
     }
 }
@@ -237,9 +284,10 @@ impl PyModel {
     #[pyo3(signature = (name_or_path, skip_unsupported = false))]
     fn load(name_or_path: std::path::PathBuf, skip_unsupported: bool) -> PyResult<PyModel> {
         let source = name_or_path.to_string_lossy().into_owned();
-        // A name that is no file and has no extension: an embedded model (or an error that
-        // lists them).
-        if !name_or_path.exists() && (EMBEDDED.contains(&source.as_str()) || name_or_path.extension().is_none()) {
+        // As the command line reads MODEL: an embedded name first; a name that is no file, has
+        // no extension and no folder is taken for a misspelt embedded one.
+        let bare = name_or_path.components().count() == 1 && name_or_path.extension().is_none();
+        if EMBEDDED.contains(&source.as_str()) || (bare && !name_or_path.exists()) {
             return PyModel::build(Kind::Embedded, source, String::new(), false).map_err(py_err);
         }
         let text = std::fs::read_to_string(&name_or_path)
@@ -366,6 +414,7 @@ impl PyModel {
         chunk_poses: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let device = device_choice(device)?;
+        self.check_moments(&moments)?;
         let array = values.as_array();
         if array.ncols() != columns.len() {
             return Err(PyValueError::new_err(format!(
@@ -374,10 +423,16 @@ impl PyModel {
                 columns.len()
             )));
         }
-        let flat: Vec<f64> = array.iter().copied().collect();
-        let rows = ArrayRows::new(&self.model, columns.clone(), &flat, degrees).map_err(py_err)?;
+        let rows = array.nrows();
+        // Row-major whatever the array's layout (a Fortran-ordered one is contiguous too).
+        let flat: Vec<f64> = match array.as_slice() {
+            Some(row_major) => row_major.to_vec(),
+            None => array.iter().copied().collect(),
+        };
+        let rows = ArrayRows::new(&self.model, columns.clone(), flat, rows, degrees).map_err(py_err)?;
+        let warnings = rows.out_of_range().to_vec();
         let run = self.run(py, Poses::Rows(rows), columns, moments, device, chunk_poses)?;
-        self.results(py, run, degrees)
+        self.results(py, run, degrees, warnings)
     }
 
     /// Evaluates every line over a grid: `axes` as (coordinate, start, stop, step) in degrees
@@ -392,6 +447,7 @@ impl PyModel {
         chunk_poses: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let device = device_choice(device)?;
+        self.check_moments(&moments)?;
         let axes: Vec<GridAxis> = match axes {
             None if self.model.sweep.is_empty() => {
                 return Err(PyValueError::new_err(format!(
@@ -401,16 +457,19 @@ impl PyModel {
             }
             None => self.model.sweep.clone(),
             Some(axes) => axes
-                .iter()
-                .map(|(name, start, stop, step)| parse_grid_arg(&self.model, &format!("{name}={start}:{stop}:{step}")))
-                .collect::<Result<_, Error>>()
-                .map_err(py_err)?,
+                .into_iter()
+                .map(|(coordinate, start, stop, step)| {
+                    let raw = RawGridAxis { coordinate, start, stop, step: Some(step), count: None };
+                    grid_axis(&self.model, &raw).map_err(|m| PyValueError::new_err(format!("grid: {m}")))
+                })
+                .collect::<PyResult<_>>()?,
         };
         check_grid(&self.model, &axes).map_err(|m| PyValueError::new_err(format!("grid: {m}")))?;
+        let warnings = out_of_range(&self.model, &axes);
         let given: Vec<usize> = axes.iter().map(|a| a.coordinate).collect();
         let grid = Grid::new(&self.model, axes);
         let run = self.run(py, Poses::Grid(grid), given, moments, device, chunk_poses)?;
-        self.results(py, run, true)
+        self.results(py, run, true, warnings)
     }
 
     fn __repr__(&self) -> String {

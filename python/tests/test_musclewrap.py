@@ -27,6 +27,10 @@ ROOT = Path(__file__).resolve().parents[2]
 CLI = Path(os.environ.get("MUSCLEWRAP_CLI", ROOT / "target" / "release" / "musclewrap"))
 DAS3 = Path(os.environ.get("MUSCLEWRAP_DAS3", ROOT.parent / "shared" / "models" / "das3"))
 
+# The K2 sweep's poses, fed back, leave some girdle ranges (as the command line warns too):
+# the warning itself is tested where it is meant.
+pytestmark = pytest.mark.filterwarnings("ignore:musclewrap.*outside its range:UserWarning")
+
 # Lines whose answer comes from a closed form agree to 1e-12 of their length, those with an
 # iterative solve (the ellipsoid's geodesics, the double and capped cylinders) to 1e-9.
 CLOSED_FORM = 1e-12
@@ -149,6 +153,44 @@ def test_a_pandas_data_frame_is_named_columns(k2):
     assert np.array_equal(a.lengths, b.lengths) and a.moment_arm_coordinates == ("th_elevation", "th_plane_of_elevation")
 
 
+def test_any_array_layout_and_one_pose_in_any_form(k2):
+    poses = k2.sweep().poses[::20]
+    a = k2.evaluate(poses, device="cpu")
+    assert np.array_equal(k2.evaluate(np.asfortranarray(poses), device="cpu").lengths, a.lengths)
+    assert np.array_equal(k2.evaluate(poses.tolist(), device="cpu").lengths, a.lengths)
+    assert np.array_equal(k2.evaluate(poses[::-1], device="cpu").lengths, a.lengths[::-1])
+    whole_degrees = np.round(poses)
+    assert np.array_equal(
+        k2.evaluate(whole_degrees.astype(np.int64), device="cpu").lengths, k2.evaluate(whole_degrees).lengths
+    )
+    import pandas as pd
+
+    one = k2.evaluate({"th_elevation": 45.0, "th_plane_of_elevation": 20.0})
+    series = k2.evaluate(pd.Series({"th_elevation": 45.0, "th_plane_of_elevation": 20.0}))
+    assert one.lengths.shape == (1, len(k2.lines)) and np.array_equal(one.lengths, series.lengths)
+    table = np.array([(45.0, 20.0)], dtype=[("th_elevation", "f8"), ("th_plane_of_elevation", "f8")])
+    assert np.array_equal(k2.evaluate(table).lengths, one.lengths)  # a structured array's fields are names
+
+
+def test_out_of_range_poses_are_evaluated_with_a_warning(k2):
+    with pytest.warns(UserWarning, match="th_elevation goes from 100.000 to 200.000 degrees \\(1 of 2 poses\\)"):
+        r = k2.evaluate({"th_elevation": [100.0, 200.0]})
+    assert any("outside its range" in n for n in r.notes) and np.all(np.isfinite(r.lengths))
+
+
+def test_lengths_and_numbers_are_never_converted(tmp_path):
+    model = mw.Model.load(ROOT / "tests" / "data" / "opensim" / "elements.osim")
+    kinds = np.array([c["kind"] for c in model.coordinates])
+    assert {"rotational", "translational", "coupled"} <= set(kinds)
+    rng = np.random.default_rng(4)
+    deg = np.array([[rng.uniform(c["min"], c["max"]) for c in model.coordinates] for _ in range(5)])
+    rad = np.where(kinds[None, :] == "rotational", np.radians(deg), deg)
+    a = model.evaluate(deg, moment_arms="swept", device="cpu")
+    b = model.evaluate(rad, degrees=False, moment_arms="swept", device="cpu")
+    assert np.allclose(a.lengths, b.lengths, rtol=1e-12, atol=0)
+    assert np.allclose(b.poses[:, kinds != "rotational"], deg[:, kinds != "rotational"], rtol=0, atol=0)
+
+
 def test_the_model_describes_itself(k2):
     c = k2.coordinates
     assert [x["name"] for x in c] == k2.coordinate_names and len(c) == 12
@@ -201,8 +243,14 @@ def test_bad_input_raises_an_exception_that_names_it(k2, tmp_path):
         k2.evaluate({"th_elevation": [1.0]}, device="tpu")
     with pytest.raises(ValueError, match="grid\\['th_elevation'\\]"):
         k2.sweep(grid={"th_elevation": (1, 2)})
-    with pytest.raises(ValueError, match="step -1 must be > 0"):
+    with pytest.raises(ValueError, match="^grid: th_elevation: step -1 must be > 0"):
         k2.sweep(grid={"th_elevation": (1, 2, -1)})
+    with pytest.raises(ValueError, match="no columns"):
+        k2.evaluate({})
+    with pytest.raises(TypeError, match="Model.load"):
+        mw.Model("k2_shoulder")
+    with pytest.raises(ValueError, match="moments\\[0\\] = 40"):
+        k2._inner._sweep(None, [40], "cpu", 100)
     with pytest.raises(FileNotFoundError, match="missing.toml"):
         mw.Model.load(tmp_path / "missing.toml")
     with pytest.raises(ValueError, match="the embedded ones: k2_shoulder, garner_elbow"):
@@ -255,15 +303,38 @@ def test_the_gil_is_released_while_it_runs(k2):
 
     t = threading.Thread(target=count)
     t.start()
-    time.sleep(0.01)
-    start = time.perf_counter()
-    k2.sweep(grid={"th_elevation": (5, 120, 0.5)}, device="cpu")
-    end = time.perf_counter()
-    stop.set()
-    t.join()
+    try:
+        step = 1.0
+        while True:  # a call long enough to see the other thread run (or not) during it
+            start = time.perf_counter()
+            k2.sweep(grid={"th_elevation": (5, 120, step)}, device="cpu")
+            end = time.perf_counter()
+            if end - start > 0.2 or step < 0.01:
+                break
+            step /= 4
+    finally:
+        stop.set()
+        t.join()
     during = [x for x in ticks if start < x < end]
-    # Held, the other thread would not run at all while the call lasts (well over 50 ms).
-    assert end - start > 0.05 and len(during) >= 10, (end - start, len(during))
+    # Held, the other thread would not run at all while the call lasts.
+    assert end - start > 0.2 and len(during) >= 20, (end - start, len(during))
+
+
+def _evaluate_part(args):
+    model, poses = args
+    return model.evaluate(poses, device="cpu").lengths
+
+
+def test_worker_processes_get_the_pickled_model_and_the_same_answers(k2):
+    import multiprocessing
+
+    poses = k2.sweep(grid={"th_elevation": (5, 120, 5)}).poses  # this process has evaluated
+    whole = k2.evaluate(poses, device="cpu").lengths
+    parts = [(k2, p) for p in np.array_split(poses, 3)]
+    for method in ["spawn", "fork"]:  # fork: a child of a process whose threads have started
+        with multiprocessing.get_context(method).Pool(2) as pool:
+            got = pool.map(_evaluate_part, parts)
+        assert np.array_equal(np.concatenate(got), whole), method
 
 
 def test_the_gpu_path_agrees_with_the_cpu_within_f32(k2):
@@ -302,6 +373,9 @@ def test_evaluate_cases_answers_as_musclewrap_eval_does(tmp_path):
     assert bad[1]["id"] == 2 and "obstacle.radius = 0" in bad[1]["error"]
     assert bad[2]["id"] == 3 and "cases[2]: not a JSON case" in bad[2]["error"]
     assert bad[3]["status"] == "wrapped" and bad[3]["length"] > 4.0
+    arrays = mw.evaluate_cases([{"id": np.int64(5), "obstacle": {"type": "sphere", "radius": np.float64(1.0)},
+                                 "p": np.array([-2, 0.1, 0]), "s": np.array([2, 0.1, 0])}])
+    assert arrays[0]["id"] == 5 and arrays[0]["length"] == bad[3]["length"]
 
 
 def test_the_stubs_name_what_the_module_has():

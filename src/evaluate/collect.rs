@@ -3,7 +3,7 @@
 
 use super::batch::Batch;
 use super::evaluator::Evaluator;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::kinematics::rhythm::RhythmPose;
 use crate::poses::PoseSource;
 
@@ -19,6 +19,35 @@ pub struct Collected {
     pub rhythm: Vec<RhythmPose>,
 }
 
+impl Collected {
+    /// Room for `n` poses of `coordinates` values each, or an error that says how much was
+    /// asked (a failed allocation would end the process).
+    fn reserve(&mut self, n: usize, coordinates: usize) -> Result<()> {
+        let b = &mut self.batch;
+        let (lines, moments) = (b.n_lines, b.n_moments);
+        let too_many = || {
+            let bytes = n as f64 * (coordinates as f64 * 8.0 + lines as f64 * (10.0 + 8.0 * moments as f64) + 40.0);
+            Error::invalid(
+                "poses",
+                format!("{n} poses"),
+                format!(
+                    "their results need about {:.1} GB, more than can be allocated: evaluate them in parts",
+                    bytes / 1e9
+                ),
+            )
+        };
+        let cells = n.checked_mul(lines).ok_or_else(too_many)?;
+        let arms = cells.checked_mul(moments).ok_or_else(too_many)?;
+        let values = n.checked_mul(coordinates).ok_or_else(too_many)?;
+        self.poses.try_reserve_exact(values).map_err(|_| too_many())?;
+        b.lengths.try_reserve_exact(cells).map_err(|_| too_many())?;
+        b.status.try_reserve_exact(cells).map_err(|_| too_many())?;
+        b.flags.try_reserve_exact(cells).map_err(|_| too_many())?;
+        b.moment_arms.try_reserve_exact(arms).map_err(|_| too_many())?;
+        Ok(())
+    }
+}
+
 impl Evaluator<'_> {
     /// Every pose of `source` evaluated as [`Evaluator::run`] does it (chunks of at most
     /// `chunk_poses`, whose size changes no answer), gathered whole. `between` hears how many
@@ -32,6 +61,9 @@ impl Evaluator<'_> {
         let n_lines = self.lines().len();
         let n_moments = self.moment_coordinates().len();
         let mut all = Collected { poses: Vec::new(), batch: Batch::zeros(0, n_lines, n_moments), rhythm: Vec::new() };
+        if let Some(n) = source.len_hint() {
+            all.reserve(n, self.model().coordinates.len())?;
+        }
         self.run(source, chunk_poses, |chunk| {
             all.poses.extend_from_slice(chunk.poses);
             all.batch.append(&chunk.batch);

@@ -294,6 +294,11 @@ impl<'m> Evaluator<'m> {
         &self.lines
     }
 
+    /// The model evaluated.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+
     /// The coordinates moment arms are taken about.
     pub fn moment_coordinates(&self) -> &[usize] {
         &self.moments

@@ -59,6 +59,11 @@ impl Grid {
 pub trait RowReader {
     /// Appends up to `max` poses to `out`; returns how many (0 at the end).
     fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize>;
+
+    /// The number of poses, where it is known before they are read.
+    fn len_hint(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl PoseSource {
@@ -66,7 +71,7 @@ impl PoseSource {
     pub fn len_hint(&self) -> Option<usize> {
         match self {
             PoseSource::Grid(g) => Some(g.total),
-            PoseSource::Rows(_) => None,
+            PoseSource::Rows(r) => r.len_hint(),
         }
     }
 
@@ -346,68 +351,82 @@ impl RowReader for NpyRows {
 /// Poses held in memory (the Python module's arrays): one row a pose, one value per column,
 /// each column a model coordinate (the others at their defaults), in degrees for an angle
 /// (`degrees`) or radians. Every value is checked when the rows are made, so that an error
-/// names its row and column before anything runs.
+/// names its row and column before anything runs; each pose is completed to every coordinate
+/// only as its chunk is read.
 pub struct ArrayRows {
     columns: Vec<usize>,
-    /// The poses, row-major, one value per model coordinate, inside the model's units.
-    poses: Vec<f64>,
+    /// The columns' values, row-major, inside the model's units.
+    values: Vec<f64>,
     rows: usize,
-    n_coordinates: usize,
+    base: Vec<f64>,
     next: usize,
+    out_of_range: Vec<String>,
 }
 
 impl ArrayRows {
-    /// `values` row-major, `columns.len()` values a row; `columns` indices into the model's
-    /// coordinates, each at most once.
-    pub fn new(model: &Model, columns: Vec<usize>, values: &[f64], degrees: bool) -> Result<ArrayRows> {
+    /// `rows` poses of `values` (row-major, `columns.len()` values a row); `columns` indices
+    /// into the model's coordinates, each at most once.
+    pub fn new(
+        model: &Model,
+        columns: Vec<usize>,
+        mut values: Vec<f64>,
+        rows: usize,
+        degrees: bool,
+    ) -> Result<ArrayRows> {
         let n = model.coordinates.len();
-        let width = columns.len();
         for (k, &c) in columns.iter().enumerate() {
             if c >= n {
                 return Err(Error::invalid(format!("columns[{k}]"), c, format!("the model has {n} coordinates")));
             }
             if columns[..k].contains(&c) {
-                let name = &model.coordinates[c].name;
-                return Err(Error::invalid(format!("columns[{k}]"), name, "appears twice"));
+                return Err(Error::invalid(format!("columns[{k}]"), &model.coordinates[c].name, "appears twice"));
             }
         }
-        if width == 0 && !values.is_empty() {
-            return Err(Error::invalid("poses", format!("{} values", values.len()), "no columns to read them into"));
+        let width = columns.len();
+        if rows.checked_mul(width) != Some(values.len()) {
+            let reason = format!("expected {rows} poses × {width} columns");
+            return Err(Error::invalid("poses", format!("{} values", values.len()), reason));
         }
-        if width > 0 && !values.len().is_multiple_of(width) {
-            return Err(Error::invalid(
-                "poses",
-                format!("{} values", values.len()),
-                format!("not a whole number of rows of {width} columns"),
-            ));
-        }
-        let rows = values.len().checked_div(width).unwrap_or(0);
-        let base = model.default_pose();
-        let mut poses = Vec::with_capacity(rows * n);
-        for (r, row) in values.chunks_exact(width.max(1)).enumerate().take(rows) {
-            poses.extend_from_slice(&base);
-            for (k, (&v, &c)) in row.iter().zip(&columns).enumerate() {
+        // Per column: the lowest and highest value and how many leave the range, as a pose
+        // file's are reported.
+        let mut extremes = vec![(f64::INFINITY, f64::NEG_INFINITY, 0usize); width];
+        for (r, row) in values.chunks_exact_mut(width.max(1)).enumerate().take(rows) {
+            for (k, (v, &c)) in row.iter_mut().zip(&columns).enumerate() {
                 let kind = model.coordinates[c].kind;
                 // The value in the files' units, where the limits are said.
                 let file_value = match (degrees, kind) {
                     (false, CoordinateKind::Rotational) => v.to_degrees(),
-                    _ => v,
+                    _ => *v,
                 };
                 if let Some(why) = bad_value(file_value) {
-                    return Err(Error::invalid(format!("poses[{r}, {k}] ({})", model.coordinates[c].name), v, why));
+                    return Err(Error::invalid(format!("poses[{r}, {k}] ({})", model.coordinates[c].name), *v, why));
                 }
-                poses[r * n + c] = match degrees {
-                    true => v * kind.from_file_factor(),
-                    false => v,
-                };
+                if degrees {
+                    *v *= kind.from_file_factor();
+                }
+                let (lo, hi, outside) = &mut extremes[k];
+                (*lo, *hi) = (lo.min(*v), hi.max(*v));
+                *outside += usize::from(leaves_range(model, c, *v, *v));
             }
         }
-        Ok(ArrayRows { columns, poses, rows, n_coordinates: n, next: 0 })
+        let out_of_range = columns
+            .iter()
+            .zip(&extremes)
+            .filter(|(_, e)| e.2 > 0)
+            .map(|(&c, &(lo, hi, outside))| range_message(model, c, lo, hi, &format!(" ({outside} of {rows} poses)")))
+            .collect();
+        Ok(ArrayRows { columns, values, rows, base: model.default_pose(), next: 0, out_of_range })
     }
 
     /// The model coordinates the columns give, in column order.
     pub fn columns(&self) -> &[usize] {
         &self.columns
+    }
+
+    /// Where the poses leave a coordinate's range, a sentence a coordinate (how many, the
+    /// extremes, the range), as a pose file's are reported.
+    pub fn out_of_range(&self) -> &[String] {
+        &self.out_of_range
     }
 
     /// The number of poses.
@@ -417,16 +436,26 @@ impl ArrayRows {
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.rows == 0
     }
 }
 
 impl RowReader for ArrayRows {
     fn read(&mut self, max: usize, out: &mut Vec<f64>) -> Result<usize> {
         let n = max.min(self.rows - self.next);
-        let (a, b) = (self.next * self.n_coordinates, (self.next + n) * self.n_coordinates);
-        out.extend_from_slice(&self.poses[a..b]);
+        let width = self.columns.len();
+        for r in self.next..self.next + n {
+            let start = out.len();
+            out.extend_from_slice(&self.base);
+            for (&v, &c) in self.values[r * width..(r + 1) * width].iter().zip(&self.columns) {
+                out[start + c] = v;
+            }
+        }
         self.next += n;
         Ok(n)
+    }
+
+    fn len_hint(&self) -> Option<usize> {
+        Some(self.rows)
     }
 }

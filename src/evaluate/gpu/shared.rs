@@ -6,16 +6,25 @@ use crate::error::Result;
 impl GpuContext {
     /// [`GpuContext::from_env`] opened once a process for each choice of `MUSCLEWRAP_BACKEND`
     /// and shared from then on (an error is not kept: the next call tries again), for callers
-    /// that make an evaluator a call, where opening a device costs more than a small batch.
+    /// that make an evaluator a call, where opening a device costs more than a small batch. A
+    /// process forked from one that had opened them opens its own (the parent's are left as
+    /// they are: a device does not survive a fork).
     pub fn shared_from_env() -> Result<Option<GpuContext>> {
-        static SHARED: std::sync::Mutex<Vec<(BackendChoice, Option<GpuContext>)>> = std::sync::Mutex::new(Vec::new());
+        type Shared = (u32, Vec<(BackendChoice, Option<GpuContext>)>);
+        static SHARED: std::sync::Mutex<Shared> = std::sync::Mutex::new((0, Vec::new()));
         let choice = BackendChoice::from_env()?;
         let mut shared = SHARED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some((_, ctx)) = shared.iter().find(|(c, _)| *c == choice) {
+        let pid = std::process::id();
+        if shared.0 != pid {
+            // The parent's devices: never used or dropped here.
+            std::mem::forget(std::mem::take(&mut shared.1));
+            shared.0 = pid;
+        }
+        if let Some((_, ctx)) = shared.1.iter().find(|(c, _)| *c == choice) {
             return Ok(ctx.clone());
         }
         let ctx = GpuContext::open(choice)?;
-        shared.push((choice, ctx.clone()));
+        shared.1.push((choice, ctx.clone()));
         Ok(ctx)
     }
 }

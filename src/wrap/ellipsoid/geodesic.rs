@@ -33,7 +33,7 @@ impl Shape {
 
     /// x back onto the surface (radially in scaled coordinates), v back into the tangent plane
     /// with unit length.
-    fn project(&self, x: &mut Vector3<f64>, v: &mut Vector3<f64>) {
+    pub(super) fn project(&self, x: &mut Vector3<f64>, v: &mut Vector3<f64>) {
         *x /= x.dot(&self.a.component_mul(x)).sqrt();
         let n = self.grad(x).normalize();
         *v = (*v - n * v.dot(&n)).normalize();
@@ -119,7 +119,12 @@ pub(super) struct Problem {
 
 impl Problem {
     pub(super) fn begin(&self, phi: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let (c, sn) = (phi.cos(), phi.sin());
+        let (sn, c) = phi.sin_cos();
+        self.begin_at(c, sn)
+    }
+
+    /// [`Problem::begin`] at the angle whose cosine and sine are `c` and `sn`.
+    pub(super) fn begin_at(&self, c: f64, sn: f64) -> (Vector3<f64>, Vector3<f64>) {
         match &self.start {
             Start::Horizon { centre, u, w, radius } => {
                 let t1 = self.shape.r.component_mul(&(centre + (u * c + w * sn) * *radius));
@@ -140,46 +145,80 @@ impl Problem {
     }
 
     /// The step length τ ∈ (0, hi] from (x, v) at which `f` reaches 0, given f < 0 at τ = 0
-    /// and f ≥ 0 at hi: Illinois regula falsi, each trial one RK4 step from (x, v).
+    /// and f ≥ 0 at hi, where the step ends at `end`. First on the cubic Hermite curve through
+    /// the step's two ends (RK4's own order: the dense output of the step), which costs no
+    /// integration; while [`Problem::strict`], that guess is then refined on true RK4 steps from
+    /// (x, v) by safeguarded secant steps until the bracket closes to rounding (two or three
+    /// steps where regula falsi from the step's ends took ten).
     fn locate(
         &self,
         x: &Vector3<f64>,
         v: &Vector3<f64>,
         hi: f64,
+        end: (&Vector3<f64>, &Vector3<f64>),
         f: impl Fn(&Vector3<f64>, &Vector3<f64>) -> f64,
     ) -> (f64, Vector3<f64>, Vector3<f64>) {
-        let (mut lo, mut hi) = (0.0, hi);
-        let end = self.shape.step(x, v, hi);
-        let (mut flo, mut fhi) = (f(x, v), f(&end.0, &end.1));
-        let mut best = (hi, end);
-        let mut side = 0;
-        for _ in 0..60 {
+        let (f0, f1) = (f(x, v), f(end.0, end.1));
+        if !(hi > 0.0 && f0.is_finite() && f1.is_finite()) {
             // A step whose end is not finite (a degenerate start) ends the search where it is.
-            if !(hi > lo && flo.is_finite() && fhi.is_finite()) {
-                break;
-            }
-            let tau = (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo, hi);
+            return (hi, *end.0, *end.1);
+        }
+        // The Hermite curve p(σ), σ ∈ [0, 1], with p' = hi·v at both ends (unit speed).
+        let curve = |sg: f64| -> (Vector3<f64>, Vector3<f64>) {
+            let (s2, s3) = (sg * sg, sg * sg * sg);
+            let p = x * (2.0 * s3 - 3.0 * s2 + 1.0)
+                + v * (hi * (s3 - 2.0 * s2 + sg))
+                + end.0 * (3.0 * s2 - 2.0 * s3)
+                + end.1 * (hi * (s3 - s2));
+            let d = x * (6.0 * s2 - 6.0 * sg)
+                + v * (hi * (3.0 * s2 - 4.0 * sg + 1.0))
+                + end.0 * (6.0 * sg - 6.0 * s2)
+                + end.1 * (hi * (3.0 * s2 - 2.0 * sg));
+            (p, d.normalize())
+        };
+        let guess = illinois(0.0, f0, 1.0, f1, 40, 1e-12, |sg| {
+            let (p, d) = curve(sg);
+            f(&p, &d)
+        });
+        if !self.strict {
+            let (mut p, mut d) = curve(guess);
+            self.shape.project(&mut p, &mut d);
+            return (guess * hi, p, d);
+        }
+        // Refined on the integrator itself.
+        let (mut lo, mut flo, mut up, mut fup) = (0.0, f0, hi, f1);
+        let mut best = (hi, *end.0, *end.1);
+        let mut previous: Option<(f64, f64)> = None;
+        let mut tau = (guess * hi).clamp(0.0, hi);
+        for _ in 0..40 {
             let (xt, vt) = self.shape.step(x, v, tau);
             let ft = f(&xt, &vt);
-            best = (tau, (xt, vt));
-            if ft == 0.0 || hi - lo <= 1e-15 * hi {
+            best = (tau, xt, vt);
+            if ft == 0.0 || !ft.is_finite() {
                 break;
             }
             if ft < 0.0 {
                 (lo, flo) = (tau, ft);
-                if side == -1 {
-                    fhi /= 2.0;
-                }
-                side = -1;
             } else {
-                (hi, fhi) = (tau, ft);
-                if side == 1 {
-                    flo /= 2.0;
-                }
-                side = 1;
+                (up, fup) = (tau, ft);
             }
+            if up - lo <= 1e-15 * hi {
+                break;
+            }
+            // The secant through the last two trials, else the chord of the bracket; inside
+            // the bracket, else its middle.
+            let next = match previous {
+                Some((tp, fp)) if fp != ft => tau - ft * (tau - tp) / (ft - fp),
+                _ => lo - flo * (up - lo) / (fup - flo),
+            };
+            let next = if next > lo && next < up { next } else { 0.5 * (lo + up) };
+            if (next - tau).abs() <= 1e-15 * hi {
+                break;
+            }
+            previous = Some((tau, ft));
+            tau = next;
         }
-        (best.0, best.1 .0, best.1 .1)
+        best
     }
 
     /// Integrates from angle φ, each step `factor` times the local radius of curvature (at most
@@ -216,9 +255,10 @@ impl Problem {
             let (xn, vn) = self.shape.step(&x, &v, h);
             let receding = self.passing(&xn, &vn) >= 0.0;
             let passed = approaching && receding;
-            let (reach, xr, vr) = if passed { self.locate(&x, &v, h, |x, v| self.passing(x, v)) } else { (h, xn, vn) };
+            let (reach, xr, vr) =
+                if passed { self.locate(&x, &v, h, (&xn, &vn), |x, v| self.passing(x, v)) } else { (h, xn, vn) };
             if tangent.is_none() && !started_in_front && self.seen(&xr) >= 0.0 {
-                let (tau, xe, ve) = self.locate(&x, &v, reach, |x, _| self.seen(x));
+                let (tau, xe, ve) = self.locate(&x, &v, reach, (&xr, &vr), |x, _| self.seen(x));
                 tangent = Some(shot(self, &xe, &ve, s + tau, End::Tangent));
                 if stop_at_tangent {
                     return (None, tangent);
@@ -296,6 +336,41 @@ impl Problem {
         (!self.strict || best.1.psi.abs() < ROOT).then_some((best.0, best.1))
     }
 
+    /// Re-solves a root known near φ with another step factor by secant steps from φ (the
+    /// first along `slope`, dψ/dφ at the root with the previous factor, where it is known):
+    /// the root, its shot and the slope there; `None` where they do not settle (a bracket is
+    /// then searched, [`Problem::resolve`]).
+    pub(super) fn track(&mut self, phi: f64, slope: Option<f64>, factor: f64) -> Option<(f64, Shot, Option<f64>)> {
+        let first = self.shoot(phi, factor)?;
+        if first.psi.abs() <= EXACT {
+            return Some((phi, first, slope));
+        }
+        let (mut a, mut fa) = (phi, first.psi);
+        let b = match slope {
+            Some(m) if m.is_finite() && m != 0.0 => phi - first.psi / m,
+            _ => phi + 1e-7,
+        };
+        let mut shot = self.shoot(b, factor)?;
+        let (mut b, mut fb) = (b, shot.psi);
+        for _ in 0..12 {
+            if fb.abs() < 1e-14 || (b - a).abs() < 1e-15 * (1.0 + b.abs()) {
+                break;
+            }
+            let c = b - fb * (b - a) / (fb - fa);
+            if !c.is_finite() || (c - phi).abs() > 1e-2 {
+                return None;
+            }
+            let next = self.shoot(c, factor)?;
+            (a, fa) = (b, fb);
+            (b, fb, shot) = (c, next.psi, next);
+        }
+        if fb.abs() >= ROOT {
+            return None;
+        }
+        let slope = if b != a && fb != fa { Some((fb - fa) / (b - a)) } else { slope };
+        Some((b, shot, slope))
+    }
+
     /// Re-solves a root found near φ with another step factor, from a small bracket about it.
     pub(super) fn resolve(&mut self, phi: f64, factor: f64) -> Option<(f64, Shot)> {
         let mut samples: Vec<(f64, Shot)> = Vec::new();
@@ -325,6 +400,46 @@ impl Problem {
         }
         None
     }
+}
+
+/// A root of `g` on [a, b] (g(a) < 0 ≤ g(b), or the other way), Illinois regula falsi to a
+/// bracket of `width` or `iterations` trials.
+fn illinois(
+    mut a: f64,
+    mut ga: f64,
+    mut b: f64,
+    mut gb: f64,
+    iterations: usize,
+    width: f64,
+    g: impl Fn(f64) -> f64,
+) -> f64 {
+    let mut side = 0;
+    let mut x = b;
+    for _ in 0..iterations {
+        if !(gb != ga && (b - a).abs() > width) {
+            break;
+        }
+        let previous = x;
+        x = (a - ga * (b - a) / (gb - ga)).clamp(a.min(b), a.max(b));
+        let gx = g(x);
+        if gx == 0.0 || (x - previous).abs() <= width {
+            break;
+        }
+        if (gx < 0.0) == (ga < 0.0) {
+            (a, ga) = (x, gx);
+            if side == -1 {
+                gb /= 2.0;
+            }
+            side = -1;
+        } else {
+            (b, gb) = (x, gx);
+            if side == 1 {
+                ga /= 2.0;
+            }
+            side = 1;
+        }
+    }
+    x
 }
 
 /// Whether ψ changes sign between two shots through zero (for the tangent condition not across

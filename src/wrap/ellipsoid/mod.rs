@@ -191,15 +191,22 @@ impl Problem {
         }
         phis.sort_by(f64::total_cmp);
         phis.dedup();
-        let scan: Vec<(Option<Shot>, Option<Shot>)> =
-            phis.iter().map(|&phi| self.integrate(phi, coarse, false)).collect();
         let n = phis.len();
+        // Only the angles of sectors where a path shorter than the bound can leave the horizon
+        // are shot: a path through T₁ is at least |PT₁| + |T₁S| long, and over a sector T₁ moves
+        // at most `speed` a radian from the nearer end.
+        let keep = self.admissible(&phis, self.bound);
+        let scan: Vec<(Option<Shot>, Option<Shot>)> = phis
+            .iter()
+            .zip(&keep)
+            .map(|(&phi, &k)| if k { self.integrate(phi, coarse, false) } else { (None, None) })
+            .collect();
         let mut roots: Vec<Root> = Vec::new();
         for (&phi, (passing, tangent)) in phis.iter().zip(&scan) {
             // Roots as they stand ([`EXACT`]): the end condition's own residual is zero there.
             let own = if s_on { passing } else { tangent };
             if let Some(shot) = own.filter(|shot| shot.psi.abs() <= EXACT) {
-                roots.push(Root { phi, passing: s_on.then_some(phi), shot });
+                roots.push(Root { phi, passing: s_on.then_some(phi), shot, slope: None });
             }
         }
         for k in 0..n {
@@ -210,7 +217,7 @@ impl Problem {
                 self.end = End::Tangent;
                 if !s_on && brackets(&ta, &tb, End::Tangent) {
                     if let Some((phi, shot)) = self.solve((phis[k], ta), (hi_phi, tb), coarse) {
-                        roots.push(Root { phi, passing: None, shot });
+                        roots.push(Root { phi, passing: None, shot, slope: None });
                     }
                 }
             }
@@ -225,16 +232,41 @@ impl Problem {
             let Some((phi_p, shot)) = self.solve((phis[k], pa), (hi_phi, pb), coarse) else { continue };
             if s_on {
                 if (shot.t2 - s).norm() <= 1e-3 * r_max {
-                    roots.push(Root { phi: phi_p, passing: Some(phi_p), shot });
+                    roots.push(Root { phi: phi_p, passing: Some(phi_p), shot, slope: None });
                 } // else: passed S far from it, round the other side
                 continue;
             }
             self.end = End::Tangent;
             if let Some((phi, shot)) = self.resolve(phi_p, coarse) {
-                roots.push(Root { phi, passing: Some(phi_p), shot });
+                roots.push(Root { phi, passing: Some(phi_p), shot, slope: None });
             }
         }
         roots
+    }
+
+    /// For each of the sorted angles `phis` (a closed turn), whether it ends a sector of the
+    /// horizon from which a path no longer than `bound` can start: the sector's least
+    /// |PT₁| + |T₁S| is at least its ends' less the most T₁ can move between them.
+    fn admissible(&self, phis: &[f64], bound: f64) -> Vec<bool> {
+        let n = phis.len();
+        let Start::Horizon { radius, .. } = self.start else { return vec![true; n] };
+        let speed = radius * self.shape.r.max();
+        let b: Vec<f64> = phis
+            .iter()
+            .map(|&phi| {
+                let t1 = self.begin(phi).0;
+                (t1 - self.p).norm() + (self.s - t1).norm()
+            })
+            .collect();
+        let mut keep = vec![false; n];
+        for k in 0..n {
+            let next = (k + 1) % n;
+            let span = if next == 0 { phis[0] + std::f64::consts::TAU - phis[k] } else { phis[next] - phis[k] };
+            if b[k].min(b[next]) - speed * span <= bound {
+                (keep[k], keep[next]) = (true, true);
+            }
+        }
+        keep
     }
 
     /// The roots worth refining. The same path is often found twice (from both end conditions,
@@ -328,8 +360,12 @@ impl Problem {
     /// is lost.
     fn follow(&mut self, root: &mut Root, factor: f64) -> bool {
         self.end = if self.s_on_surface { End::Passing } else { End::Tangent };
+        if let Some((phi, shot, slope)) = self.track(root.phi, root.slope, factor) {
+            (root.phi, root.shot, root.slope) = (phi, shot, slope);
+            return true;
+        }
         if let Some((phi, shot)) = self.resolve(root.phi, factor) {
-            (root.phi, root.shot) = (phi, shot);
+            (root.phi, root.shot, root.slope) = (phi, shot, None);
             return true;
         }
         let Some(phi_p) = root.passing.filter(|_| !self.s_on_surface) else { return false };
@@ -337,7 +373,7 @@ impl Problem {
         let Some((phi_p, _)) = self.resolve(phi_p, factor) else { return false };
         self.end = End::Tangent;
         let Some((phi, shot)) = self.resolve(phi_p, factor) else { return false };
-        *root = Root { phi, passing: Some(phi_p), shot };
+        *root = Root { phi, passing: Some(phi_p), shot, slope: None };
         true
     }
 }
@@ -349,6 +385,8 @@ struct Root {
     phi: f64,
     passing: Option<f64>,
     shot: Shot,
+    /// dψ/dφ at the root, once a refinement has measured it.
+    slope: Option<f64>,
 }
 
 #[cfg(test)]

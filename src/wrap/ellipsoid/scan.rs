@@ -60,19 +60,22 @@ impl Problem {
                 vec![d.dot(w).atan2(d.dot(u))]
             }
             Start::Horizon { .. } => {
-                let dist = |phi: f64| {
-                    let t1 = self.begin(phi).0;
-                    segment_distance_to_origin::<3>(&(self.p - t1), &(self.s - t1))
-                };
+                let at = |t1: Vector3<f64>| segment_distance_to_origin::<3>(&(self.p - t1), &(self.s - t1));
+                let dist = |phi: f64| at(self.begin(phi).0);
                 const GRID: usize = 256;
-                let d: Vec<f64> = (0..GRID).map(|k| dist(tau * k as f64 / GRID as f64)).collect();
+                // The grid's cosines and sines, once a process.
+                static TURN: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+                let turn = TURN.get_or_init(|| {
+                    (0..GRID).map(|k| (tau * k as f64 / GRID as f64).sin_cos()).map(|(s, c)| (c, s)).collect()
+                });
+                let d: Vec<f64> = turn.iter().map(|&(c, s)| at(self.begin_at(c, s).0)).collect();
                 let mut seeds = Vec::new();
                 for k in 0..GRID {
                     let (before, after) = (d[(k + GRID - 1) % GRID], d[(k + 1) % GRID]);
                     if d[k] <= before && d[k] < after {
                         // Golden section on [φ_{k-1}, φ_{k+1}].
                         let (a, b) = (tau * (k as f64 - 1.0) / GRID as f64, tau * (k as f64 + 1.0) / GRID as f64);
-                        seeds.push(crate::numeric::golden_section_min(dist, a, b, 60).rem_euclid(tau));
+                        seeds.push(crate::numeric::golden_section_min(dist, a, b, 40).rem_euclid(tau));
                     }
                 }
                 seeds

@@ -71,6 +71,23 @@ pub fn moment_arms_placed(
     motions: &[CoordinateMotion],
     coordinates: &[usize],
 ) -> Vec<f64> {
+    moment_arms_solved(model, line, q, frames, placed, motions, coordinates, None)
+}
+
+/// [`moment_arms_placed`] with the line's obstacle-set paths at this pose already solved, in
+/// the line's order (as [`super::reference::evaluate_line_keeping`] keeps them): the same
+/// answer without a second solve of each.
+#[allow(clippy::too_many_arguments)] // moment_arms_placed's, and the paths
+pub fn moment_arms_solved(
+    model: &Model,
+    line: &Line,
+    q: &[f64],
+    frames: &[Frame],
+    placed: &[ObstacleSet],
+    motions: &[CoordinateMotion],
+    coordinates: &[usize],
+    solved: Option<&[WrapResult]>,
+) -> Vec<f64> {
     let mut dl = vec![0.0; coordinates.len()];
     // The velocity of a point of the path under a coordinate's motion m: its body's, and for a
     // point that moves in its body, its own drift there too (at the rate of each coordinate m
@@ -105,10 +122,11 @@ pub fn moment_arms_placed(
         }
         return dl.into_iter().map(|d| 0.0 - d).collect();
     }
+    let mut next = solved.unwrap_or_default().iter();
     visit_pieces(line, q, frames, placed, |piece| match piece {
         LinePiece::Straight(a, b) => add((&a.x, a.body, a.moving), (&b.x, b.body, b.moving)),
         LinePiece::Wrap { obstacle, placed: set, p, s } => {
-            let w = set.wrap_finite(&p.x, &s.x);
+            let w = next.next().copied().unwrap_or_else(|| set.wrap_finite(&p.x, &s.x));
             let points = w.points();
             let n = points.len();
             let bodies = point_bodies(model, obstacle, &w, p.body, s.body);

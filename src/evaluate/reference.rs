@@ -7,7 +7,7 @@ use crate::codes::{Status, FALLBACK, NOT_CONVERGED, PIERCES};
 use crate::frame::Frame;
 use crate::kinematics::{place_obstacles, visit_pieces, LinePiece};
 use crate::model::{Line, Model};
-use crate::wrap::ObstacleSet;
+use crate::wrap::{ObstacleSet, WrapResult};
 
 /// One line at one pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +36,23 @@ pub fn evaluate_line_placed(
     frames: &[Frame],
     placed: &[ObstacleSet],
 ) -> LineResult {
+    evaluate_line_keeping(model, line, q, frames, placed, None)
+}
+
+/// [`evaluate_line_placed`], keeping each obstacle set's path in `kept` (in the line's order)
+/// where it is given, so that the moment arms at the same pose need not solve them again
+/// ([`super::moment_arm::moment_arms_solved`]).
+pub fn evaluate_line_keeping(
+    model: &Model,
+    line: &Line,
+    q: &[f64],
+    frames: &[Frame],
+    placed: &[ObstacleSet],
+    mut kept: Option<&mut Vec<WrapResult>>,
+) -> LineResult {
+    if let Some(k) = kept.as_deref_mut() {
+        k.clear();
+    }
     if !line.wraps.is_empty() {
         let w = wrap_line(model, line, q, frames, placed);
         return LineResult { length: w.length, status: w.status, flags: w.flags };
@@ -45,6 +62,9 @@ pub fn evaluate_line_placed(
         LinePiece::Straight(a, b) => r.length += (b.x - a.x).norm(),
         LinePiece::Wrap { placed: set, p, s, .. } => {
             let w = set.wrap_finite(&p.x, &s.x);
+            if let Some(k) = kept.as_deref_mut() {
+                k.push(w);
+            }
             r.length += w.length;
             r.status = r.status.combine(w.status);
             if w.pierces {

@@ -10,9 +10,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::batch::Batch;
-use super::moment_arm::{moment_arms_placed, About};
+use super::moment_arm::{moment_arms_placed, moment_arms_solved, About};
 use super::plan::{FrameTable, Plan, WrapKind};
-use super::reference::evaluate_line_placed;
+use super::reference::{evaluate_line_keeping, evaluate_line_placed};
 use crate::frame::Frame;
 use crate::kinematics::{place_obstacles, FrameCache};
 use crate::model::{Line, Model};
@@ -280,12 +280,25 @@ pub fn fill(
                 }
                 let placed = place_obstacles(model, frames);
                 let motions = if m > 0 { about.motions(model, q, frames) } else { Vec::new() };
-                for &l in which.iter().chain(&overflowed) {
+                for &l in &overflowed {
                     let r = evaluate_line_placed(model, &lines[l], q, frames, &placed);
                     (lengths[l], status[l], flags[l]) = (r.length, r.status.code(), r.flags);
                 }
+                // The reference's lines: each obstacle set solved once for the length and the
+                // moment arms both (an ellipsoid's geodesics are most of a sweep's time).
+                let mut kept = Vec::new();
+                for &l in which {
+                    let keep = (m > 0).then_some(&mut kept);
+                    let r = evaluate_line_keeping(model, &lines[l], q, frames, &placed, keep);
+                    (lengths[l], status[l], flags[l]) = (r.length, r.status.code(), r.flags);
+                    if m > 0 {
+                        let a =
+                            moment_arms_solved(model, &lines[l], q, frames, &placed, &motions, moments, Some(&kept));
+                        arms[l * m..(l + 1) * m].copy_from_slice(&a);
+                    }
+                }
                 if m > 0 {
-                    for l in plan.lines().chain(which.iter().copied()) {
+                    for l in plan.lines() {
                         let a = moment_arms_placed(model, &lines[l], q, frames, &placed, &motions, moments);
                         arms[l * m..(l + 1) * m].copy_from_slice(&a);
                     }

@@ -20,16 +20,20 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     assert!(gpu || !musclewrap::evaluate::gpu::gpu_required(), "a GPU is required here but bench found none");
     let rows = json["rows"].as_array().unwrap();
     // Each workload, and whether all its lines have the lean GPU kernel (then it is timed alone).
+    // The ellipsoid wraps run on the CPU reference alone (no GPU rows).
     let workloads = [
-        ("straight", true),
-        ("sphere", true),
-        ("cylinder", true),
-        ("double_cylinder", false),
-        ("capped_cylinder", false),
-        ("k2_shoulder kernel lines", true),
-        ("k2_shoulder sweep", false),
+        ("straight", true, true),
+        ("sphere", true, true),
+        ("cylinder", true, true),
+        ("double_cylinder", false, true),
+        ("capped_cylinder", false, true),
+        ("cylinder_moment_arms", false, true),
+        ("k2_shoulder kernel lines", true, true),
+        ("k2_shoulder sweep", false, true),
+        ("k2_shoulder ellipsoid", false, false),
+        ("k2_shoulder ellipsoid cold", false, false),
     ];
-    for (w, kernel) in workloads {
+    for (w, kernel, on_gpu) in workloads {
         // The all-threads path is named by this machine's thread count.
         let paths: Vec<&str> = rows
             .iter()
@@ -40,7 +44,7 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
             })
             .collect();
         let mut expected = vec!["cpu-1-thread", "cpu-all-threads"];
-        if gpu {
+        if gpu && on_gpu {
             expected.push("gpu");
             if kernel {
                 expected.push("gpu-kernel-only");
@@ -66,6 +70,8 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
         ("capped_cylinder", "capped_cylinder", musclewrap::wrap::capped_cylinder::MAX_ITERATIONS),
         ("k2_shoulder sweep", "capped_cylinder", musclewrap::wrap::capped_cylinder::MAX_ITERATIONS),
         ("k2_shoulder sweep", "ellipsoid", u32::MAX),
+        ("k2_shoulder ellipsoid", "ellipsoid", u32::MAX),
+        ("k2_shoulder ellipsoid cold", "ellipsoid", u32::MAX),
     ] {
         let i = find(w, set);
         let (n, mean, max) =
@@ -76,6 +82,13 @@ fn bench_times_every_workload_on_every_path_and_reports_iterations() {
     // The hinge's cylinders are parallel: where their cross-sections are apart the solve starts
     // at its closed-form root and takes no step, but past ±120° they overlap, and there it does.
     // On these poses: 1.83 steps on average; 3.34 with the general start everywhere.
+    // The same wraps in another order: the same geodesics each (a solve starts from nothing).
+    let (warm, cold) = (find("k2_shoulder ellipsoid", "ellipsoid"), find("k2_shoulder ellipsoid cold", "ellipsoid"));
+    assert_eq!(warm["evaluations"], cold["evaluations"]);
+    assert!(
+        (warm["mean"].as_f64().unwrap() - cold["mean"].as_f64().unwrap()).abs() < 1e-9 * warm["mean"].as_f64().unwrap()
+    );
+    assert!(warm["mean"].as_f64().unwrap() >= 1.0 && warm["not_converged"] == 0, "{warm}");
     let mean = find("double_cylinder", "double_cylinder")["mean"].as_f64().unwrap();
     assert!((0.5..2.5).contains(&mean), "mean Newton steps on the hinge {mean}");
     std::fs::remove_dir_all(&dir).unwrap();

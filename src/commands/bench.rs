@@ -25,8 +25,10 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     pub reps: usize,
     /// Only these workloads, comma-separated: straight, sphere, cylinder, double_cylinder,
-    /// capped_cylinder, kernel_lines (the model's lines that have a GPU kernel), sweep (the
-    /// whole model); all when absent.
+    /// capped_cylinder, cylinder_moment_arms (the cylinder lines with moment arms about every
+    /// coordinate), kernel_lines (the model's lines that have a GPU kernel), sweep (the whole
+    /// model), ellipsoid (the model's ellipsoid wraps alone, in sweep order), ellipsoid_cold
+    /// (the same, shuffled); all when absent.
     #[arg(long, value_delimiter = ',')]
     pub workloads: Vec<String>,
 }
@@ -49,7 +51,8 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     print!("{}", bench::table(&report.rows));
     println!(
         "  the double and capped cylinders and the whole-model sweep run a tenth of --evals (their iterative solves take \
-         10-1000 times longer an evaluation); vs 1 thread: the same work on one thread, side by side in this run"
+         10-1000 times longer an evaluation), the ellipsoid wraps a hundredth (an evaluation is one wrap); vs 1 thread: \
+         the same work on one thread, side by side in this run"
     );
     let slower = report.rows.iter().filter(|r| r.path == "cpu-2-threads").any(|r| {
         report

@@ -5,7 +5,11 @@
 //! the lean GPU kernel, that kernel alone on data already uploaded. Workloads: lines of one kind
 //! each (straight, sphere, cylinder, double cylinder, capped cylinder) on a synthetic hinge, a
 //! model's lines that have a GPU kernel, and a sweep of the whole model (the K2 shoulder by
-//! default).
+//! default); the cylinder lines with moment arms about every coordinate (the work MuJoCo's
+//! `mj_tendon` does: a length and its Jacobian); and the model's ellipsoid wraps alone, in
+//! sweep order and shuffled ([`wraps`]).
+
+mod wraps;
 
 use std::time::Instant;
 
@@ -123,11 +127,12 @@ fn time_path(
     reps: usize,
     device: DeviceChoice,
     threads: Option<usize>,
+    moments: &[usize],
 ) -> Result<Vec<f64>> {
     let grid = workload_grid(model, lines, evals);
     // The poses as a sweep completes them: a rhythm's driver on the grid moves the shoulder.
     let given: Vec<usize> = grid.axes().iter().map(|a| a.coordinate).collect();
-    let mut ev = Evaluator::new(model, lines.to_vec(), device, CHUNK_POSES, &[])?.with_given(&given);
+    let mut ev = Evaluator::new(model, lines.to_vec(), device, CHUNK_POSES, moments)?.with_given(&given);
     let pool = match threads {
         Some(t) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -267,13 +272,28 @@ pub fn peak_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// A workload of lines: its name, model, lines, evaluations a repetition and the coordinates
+/// moment arms are taken about (none: lengths only).
+type Workload = (String, Model, Vec<Line>, usize, Vec<usize>);
+
 /// The synthetic workloads ([`synthetic_model`]), in the order they run.
 const SYNTHETIC: [&str; 5] = ["straight", "sphere", "cylinder", "double_cylinder", "capped_cylinder"];
 
 /// The workloads by the names `--workloads` takes, in the order they run: the synthetic ones,
-/// then the model's lines that have a GPU kernel and its whole sweep.
-pub const WORKLOADS: [&str; 7] =
-    [SYNTHETIC[0], SYNTHETIC[1], SYNTHETIC[2], SYNTHETIC[3], SYNTHETIC[4], "kernel_lines", "sweep"];
+/// the synthetic cylinder with moment arms, the model's lines that have a GPU kernel, its whole
+/// sweep, and its ellipsoid wraps in sweep order and shuffled.
+pub const WORKLOADS: [&str; 10] = [
+    SYNTHETIC[0],
+    SYNTHETIC[1],
+    SYNTHETIC[2],
+    SYNTHETIC[3],
+    SYNTHETIC[4],
+    "cylinder_moment_arms",
+    "kernel_lines",
+    "sweep",
+    "ellipsoid",
+    "ellipsoid_cold",
+];
 
 /// Runs the workloads named in `only` ([`WORKLOADS`]; all when empty) on every path. `evals`
 /// per repetition (the iterative sets and the whole model take a tenth: they are 10-1000 times
@@ -294,24 +314,35 @@ pub fn run(
     let gpu = GpuContext::from_env()?;
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
     let (mut rows, mut iterations, mut notes) = (Vec::new(), Vec::new(), Vec::new());
-    let mut workloads: Vec<(String, Model, Vec<Line>, usize)> = Vec::new();
+    let mut workloads: Vec<Workload> = Vec::new();
     for kind in SYNTHETIC.into_iter().filter(|w| wanted(w)) {
         let n = if kind.ends_with("cylinder") && kind != "cylinder" { (evals / 10).max(1000) } else { evals };
         let m = synthetic_model(kind, 64)?;
         let lines = m.lines();
-        workloads.push((kind.to_string(), m, lines, n));
+        workloads.push((kind.to_string(), m, lines, n, Vec::new()));
+    }
+    if wanted("cylinder_moment_arms") {
+        let m = synthetic_model("cylinder", 64)?;
+        let (lines, every) = (m.lines(), (0..m.coordinates.len()).collect());
+        workloads.push(("cylinder_moment_arms".to_string(), m, lines, evals, every));
     }
     // The model's lines that have a GPU kernel (straight, sphere, cylinder, fixed points), then
     // the whole model, which is as slow as its slowest lines: K2's serratus lines solve an
     // ellipsoid each (about 0.4 ms), so it takes a tenth of the evaluations.
     let kernel_lines: Vec<Line> = model.lines().into_iter().filter(|l| ClosedForm::of(model, l).is_some()).collect();
     if wanted("kernel_lines") {
-        workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals));
+        workloads.push((format!("{model_name} kernel lines"), model.clone(), kernel_lines, evals, Vec::new()));
     }
     if wanted("sweep") {
-        workloads.push((format!("{model_name} sweep"), model.clone(), model.lines(), (evals / 10).max(1000)));
+        workloads.push((
+            format!("{model_name} sweep"),
+            model.clone(),
+            model.lines(),
+            (evals / 10).max(1000),
+            Vec::new(),
+        ));
     }
-    for (name, m, lines, n) in &workloads {
+    for (name, m, lines, n, moments) in &workloads {
         let mut paths: Vec<(String, DeviceChoice, Option<usize>)> = vec![
             ("cpu-1-thread".into(), DeviceChoice::Cpu, Some(1)),
             (format!("cpu-{threads}-threads"), DeviceChoice::Cpu, None),
@@ -320,7 +351,7 @@ pub fn run(
             paths.push(("gpu".into(), DeviceChoice::Gpu, None));
         }
         for (path, device, t) in paths {
-            let seconds = time_path(m, lines, *n, reps, device, t)?;
+            let seconds = time_path(m, lines, *n, reps, device, t, moments)?;
             let lines = lines.len();
             let row = Row {
                 workload: name.clone(),
@@ -335,6 +366,7 @@ pub fn run(
         // A kernel-only row that fails (say, a buffer the device cannot hold at this size) is
         // reported and left out: the rows measured so far still make the table.
         let kernel = match &gpu {
+            Some(_) if !moments.is_empty() => None, // the lean kernel computes no moment arms
             Some(ctx) => time_kernel(ctx, m, lines, *n, reps).unwrap_or_else(|e| {
                 notes.push(format!("{name} on gpu-kernel-only: not measured: {e}"));
                 None
@@ -354,13 +386,42 @@ pub fn run(
         }
         iterations.extend(solver_iterations(name, m, lines, *n));
     }
+    let ellipsoids = ["ellipsoid", "ellipsoid_cold"];
+    if ellipsoids.iter().any(|w| wanted(w)) {
+        let lines = wraps::ellipsoid_lines(model);
+        if lines.is_empty() {
+            notes.push(format!("{model_name} has no line over an ellipsoid: the ellipsoid workloads are left out"));
+        } else {
+            // A wrap takes some 1e4 times a straight line's evaluation: a hundredth of --evals.
+            let in_order = wraps::ellipsoid_cases(model, &lines, (evals / 100).max(600));
+            for w in ellipsoids.into_iter().filter(|w| wanted(w)) {
+                let (name, cases) = match w {
+                    "ellipsoid" => (format!("{model_name} ellipsoid"), in_order.clone()),
+                    _ => (format!("{model_name} ellipsoid cold"), wraps::shuffled(in_order.clone())),
+                };
+                for (path, t) in [("cpu-1-thread".to_string(), Some(1)), (format!("cpu-{threads}-threads"), None)] {
+                    let seconds = wraps::time_cases(&cases, reps, t)?;
+                    let row = Row {
+                        workload: name.clone(),
+                        path,
+                        evals: cases.len(),
+                        median_seconds: median(&seconds),
+                        seconds,
+                    };
+                    log(&row);
+                    rows.push(row);
+                }
+                iterations.push(wraps::geodesics(&name, &cases));
+            }
+        }
+    }
     Ok(Report { rows, iterations, adapter, notes })
 }
 
 /// The table: evaluations/s, ns/evaluation and the ratio of each path to CPU 1 thread.
 pub fn table(rows: &[Row]) -> String {
     let mut out = format!(
-        "{:<26} {:<16} {:>12} {:>14} {:>12} {:>10}\n",
+        "{:<30} {:<16} {:>12} {:>14} {:>12} {:>10}\n",
         "workload", "path", "evals", "evals/s", "ns/eval", "vs 1 thread"
     );
     for r in rows {
@@ -369,7 +430,7 @@ pub fn table(rows: &[Row]) -> String {
             .find(|b| b.workload == r.workload && b.path == "cpu-1-thread")
             .map_or(f64::NAN, |b| b.median_seconds / b.evals as f64);
         out.push_str(&format!(
-            "{:<26} {:<16} {:>12} {:>14.3e} {:>12.1} {:>9.2}x\n",
+            "{:<30} {:<16} {:>12} {:>14.3e} {:>12.1} {:>9.2}x\n",
             r.workload,
             r.path,
             r.evals,
@@ -384,12 +445,12 @@ pub fn table(rows: &[Row]) -> String {
 /// The iteration counts, one line per (workload, iterative obstacle set).
 pub fn iterations_table(iterations: &[Iterations]) -> String {
     let mut out = format!(
-        "{:<26} {:<16} {:>12} {:>10} {:>6} {:>14}\n",
+        "{:<30} {:<16} {:>12} {:>10} {:>6} {:>14}\n",
         "workload", "obstacle set", "evaluations", "mean iter", "max", "not converged"
     );
     for i in iterations {
         out.push_str(&format!(
-            "{:<26} {:<16} {:>12} {:>10.2} {:>6} {:>14}\n",
+            "{:<30} {:<16} {:>12} {:>10.2} {:>6} {:>14}\n",
             i.workload, i.set, i.evaluations, i.mean, i.max, i.not_converged
         ));
     }

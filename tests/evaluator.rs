@@ -266,3 +266,33 @@ fn poses_in_memory_collect_whole_and_name_their_bad_values() {
     let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[]).unwrap();
     assert_eq!(ev.collect(&mut PoseSource::Rows(Box::new(rows)), 64, |_| Ok(())).unwrap().batch.n_poses, 3);
 }
+
+/// No history: the default K2 sweep evaluated on its poses in reverse order, and in chunks of
+/// other sizes, gives every length and moment arm of the sweep in order (to 1e-9 relative; the
+/// ellipsoid's solves start from nothing of the pose before, so they are equal).
+#[test]
+fn the_k2_sweep_backwards_and_in_other_chunks_gives_the_same_answers() {
+    use musclewrap::poses::ArrayRows;
+    let m = file::k2_shoulder().unwrap();
+    let th = m.coordinate("th_elevation").unwrap();
+    let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, 64, &[th]).unwrap();
+    let forward = ev.collect(&mut PoseSource::Grid(Grid::new(&m, m.sweep.clone())), 64, |_| Ok(())).unwrap();
+    let (n, c, l) = (forward.batch.n_poses, m.coordinates.len(), forward.batch.n_lines);
+    let reversed: Vec<f64> = forward.poses.chunks_exact(c).rev().flatten().copied().collect();
+    let every: Vec<usize> = (0..c).collect();
+    for chunk in [1, 7, 1000] {
+        let rows = ArrayRows::new(&m, every.clone(), reversed.clone(), n, false).unwrap();
+        let mut ev = Evaluator::new(&m, m.lines(), DeviceChoice::Cpu, chunk, &[th]).unwrap().with_given(&every);
+        let back = ev.collect(&mut PoseSource::Rows(Box::new(rows)), chunk, |_| Ok(())).unwrap();
+        for k in 0..n {
+            let j = n - 1 - k;
+            for i in 0..l {
+                let (a, b) = (forward.batch.lengths[k * l + i], back.batch.lengths[j * l + i]);
+                assert!((a - b).abs() <= 1e-9 * a.abs(), "pose {k}, line {i}: {a} vs {b} (chunks of {chunk})");
+                let (a, b) = (forward.batch.moment_arms[k * l + i], back.batch.moment_arms[j * l + i]);
+                assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "pose {k}, line {i}: moment arm {a} vs {b}");
+                assert_eq!(forward.batch.status[k * l + i], back.batch.status[j * l + i]);
+            }
+        }
+    }
+}

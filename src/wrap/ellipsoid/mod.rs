@@ -15,8 +15,10 @@
 //! x'' = −(v·Av / |Ax|²)·Ax, A = diag(1/a², 1/b², 1/c²), projected back onto the surface after
 //! each step) until it first reaches S's horizon, where S's tangent plane contains S; there the
 //! residual ψ(φ) is the angle, in the tangent plane, between the geodesic's direction and the
-//! direction to S. ψ(φ) = 0 is a path of the form above; every root is refined by a bracketed
-//! secant solve (Illinois) on φ alone, the geodesic length ℓ coming out of the event location.
+//! direction to S. ψ(φ) = 0 is a path of the form above; every root is found by a bracketed
+//! secant solve (Illinois) on φ alone, the geodesic length ℓ coming out of the event location
+//! (on the step's cubic Hermite curve, RK4's dense output; refined on true RK4 steps once the
+//! step is refined), and followed from one step size to the next by secant steps.
 //!
 //! Why shooting and not a discretised path: the answer is exact up to the integrator, whose
 //! error is measured (the step is halved until the length changes by less than [`TOLERANCE`]),
@@ -26,7 +28,11 @@
 //! Which way round: the horizon is scanned where the planes through P and S at 24 angles about
 //! the line PS meet it (both meeting points: every side a path can take, evenly, however long
 //! the ellipsoid), and densely about its points nearest PS; every sign change of ψ is solved
-//! and the shortest path is the answer. Lengths are continuous where the shortest side changes
+//! and the shortest path is the answer. Only the angles of sectors from which a path no longer
+//! than an upper bound can start are shot (a path through T₁ is at least |PT₁| + |T₁S|).
+//! A solve starts from nothing of another pose's: there is no warm start, so an answer never
+//! depends on what was solved before it (a warm start could only shorten the refinement, a
+//! third of the time; the scan, the global check that no other side is shorter, would stay). Lengths are continuous where the shortest side changes
 //! (the two sides are equally long there).
 //!
 //! Cases: P or S inside the solid gives `Inside` with the straight length; P or S on the surface

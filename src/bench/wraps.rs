@@ -81,7 +81,7 @@ pub(super) fn time_cases(cases: &[Case], reps: usize, threads: Option<usize>) ->
     })
 }
 
-/// The geodesics integrated per wrap over the cases, as the table of root solves gives them.
+/// The geodesics integrated per solve over the cases, as the table of root solves gives them.
 pub(super) fn geodesics(workload: &str, cases: &[Case]) -> Iterations {
     let mut it = Iterations {
         workload: workload.to_string(),
@@ -91,13 +91,13 @@ pub(super) fn geodesics(workload: &str, cases: &[Case]) -> Iterations {
         max: 0,
         not_converged: 0,
     };
-    for (set, p, s) in cases {
-        let solve = set.wrap_finite(p, s).solve;
-        let n = solve.map_or(0, |s| s.iterations);
+    // As the sweep's root-solve rows count them: the cases that solve (a bounding point inside,
+    // or a straight line past the ellipsoid, solves nothing).
+    for solve in cases.iter().filter_map(|(set, p, s)| set.wrap_finite(p, s).solve) {
         it.evaluations += 1;
-        it.mean += (n as f64 - it.mean) / it.evaluations as f64;
-        it.max = it.max.max(n);
-        it.not_converged += usize::from(solve.is_some_and(|s| !s.converged));
+        it.mean += (solve.iterations as f64 - it.mean) / it.evaluations as f64;
+        it.max = it.max.max(solve.iterations);
+        it.not_converged += usize::from(!solve.converged);
     }
     it
 }

@@ -174,12 +174,19 @@ impl Problem {
                 + v * (hi * (3.0 * s2 - 4.0 * sg + 1.0))
                 + end.0 * (6.0 * sg - 6.0 * s2)
                 + end.1 * (hi * (3.0 * s2 - 2.0 * sg));
-            (p, d.normalize())
+            // dp/dτ, of unit length to the curve's order: the events' signs and roots do not
+            // depend on its length, so it is left unnormalised.
+            (p, d / hi)
         };
-        let guess = illinois(0.0, f0, 1.0, f1, 40, 1e-12, |sg| {
+        // The scan's events at its own accuracy; the refinement's as a start for the secant.
+        let width = if self.strict { 1e-12 } else { 1e-9 };
+        let guess = illinois(0.0, f0, 1.0, f1, 40, width, |sg| {
             let (p, d) = curve(sg);
             f(&p, &d)
         });
+        if !guess.is_finite() {
+            return (hi, *end.0, *end.1); // a degenerate curve (no direction): the step's end
+        }
         if !self.strict {
             let (mut p, mut d) = curve(guess);
             self.shape.project(&mut p, &mut d);
@@ -338,9 +345,16 @@ impl Problem {
 
     /// Re-solves a root known near φ with another step factor by secant steps from φ (the
     /// first along `slope`, dψ/dφ at the root with the previous factor, where it is known):
-    /// the root, its shot and the slope there; `None` where they do not settle (a bracket is
-    /// then searched, [`Problem::resolve`]).
-    pub(super) fn track(&mut self, phi: f64, slope: Option<f64>, factor: f64) -> Option<(f64, Shot, Option<f64>)> {
+    /// the root, its shot and the slope there; `None` where they do not settle, or where the
+    /// path strays more than a thousandth of the largest radius from `near`'s (an unbracketed
+    /// secant could step onto a neighbouring root). [`Problem::resolve`] then searches a bracket.
+    pub(super) fn track(
+        &mut self,
+        phi: f64,
+        slope: Option<f64>,
+        factor: f64,
+        near: &Shot,
+    ) -> Option<(f64, Shot, Option<f64>)> {
         let first = self.shoot(phi, factor)?;
         if first.psi.abs() <= EXACT {
             return Some((phi, first, slope));
@@ -364,10 +378,13 @@ impl Problem {
             (a, fa) = (b, fb);
             (b, fb, shot) = (c, next.psi, next);
         }
-        if fb.abs() >= ROOT {
+        let r_max = self.shape.r.max();
+        let strayed = (shot.t1 - near.t1).norm() > 1e-3 * r_max || (shot.t2 - near.t2).norm() > 1e-3 * r_max;
+        if fb.abs() >= ROOT || strayed {
             return None;
         }
-        let slope = if b != a && fb != fa { Some((fb - fa) / (b - a)) } else { slope };
+        // The last two trials' secant, where they are far enough apart to measure it.
+        let slope = if (b - a).abs() > 1e-10 * (1.0 + b.abs()) && fb != fa { Some((fb - fa) / (b - a)) } else { slope };
         Some((b, shot, slope))
     }
 
@@ -419,10 +436,9 @@ fn illinois(
         if !(gb != ga && (b - a).abs() > width) {
             break;
         }
-        let previous = x;
         x = (a - ga * (b - a) / (gb - ga)).clamp(a.min(b), a.max(b));
         let gx = g(x);
-        if gx == 0.0 || (x - previous).abs() <= width {
+        if gx == 0.0 {
             break;
         }
         if (gx < 0.0) == (ga < 0.0) {

@@ -28,8 +28,8 @@
 //! Which way round: the horizon is scanned where the planes through P and S at 24 angles about
 //! the line PS meet it (both meeting points: every side a path can take, evenly, however long
 //! the ellipsoid), and densely about its points nearest PS; every sign change of ψ is solved
-//! and the shortest path is the answer. Only the angles of sectors from which a path no longer
-//! than an upper bound can start are shot (a path through T₁ is at least |PT₁| + |T₁S|).
+//! and the shortest path is the answer. An angle whose T₁ already puts |PT₁| + |T₁S| past an
+//! upper bound of the path is not shot (its shot would end where it starts).
 //! A solve starts from nothing of another pose's: there is no warm start, so an answer never
 //! depends on what was solved before it (a warm start could only shorten the refinement, a
 //! third of the time; the scan, the global check that no other side is shorter, would stay). Lengths are continuous where the shortest side changes
@@ -198,9 +198,7 @@ impl Problem {
         phis.sort_by(f64::total_cmp);
         phis.dedup();
         let n = phis.len();
-        // Only the angles of sectors where a path shorter than the bound can leave the horizon
-        // are shot: a path through T₁ is at least |PT₁| + |T₁S| long, and over a sector T₁ moves
-        // at most `speed` a radian from the nearer end.
+        // Only the angles from which a path within the bound can start are shot.
         let keep = self.admissible(&phis, self.bound);
         let scan: Vec<(Option<Shot>, Option<Shot>)> = phis
             .iter()
@@ -250,29 +248,16 @@ impl Problem {
         roots
     }
 
-    /// For each of the sorted angles `phis` (a closed turn), whether it ends a sector of the
-    /// horizon from which a path no longer than `bound` can start: the sector's least
-    /// |PT₁| + |T₁S| is at least its ends' less the most T₁ can move between them.
+    /// For each angle of `phis`, whether a path no longer than `bound` can leave the horizon
+    /// there: a path through T₁ is at least |PT₁| + |T₁S| long (a shot from an angle past the
+    /// bound ends where it starts, [`Problem::integrate`], so leaving it out changes nothing).
     fn admissible(&self, phis: &[f64], bound: f64) -> Vec<bool> {
-        let n = phis.len();
-        let Start::Horizon { radius, .. } = self.start else { return vec![true; n] };
-        let speed = radius * self.shape.r.max();
-        let b: Vec<f64> = phis
-            .iter()
+        phis.iter()
             .map(|&phi| {
                 let t1 = self.begin(phi).0;
-                (t1 - self.p).norm() + (self.s - t1).norm()
+                (t1 - self.p).norm() + (self.s - t1).norm() <= bound
             })
-            .collect();
-        let mut keep = vec![false; n];
-        for k in 0..n {
-            let next = (k + 1) % n;
-            let span = if next == 0 { phis[0] + std::f64::consts::TAU - phis[k] } else { phis[next] - phis[k] };
-            if b[k].min(b[next]) - speed * span <= bound {
-                (keep[k], keep[next]) = (true, true);
-            }
-        }
-        keep
+            .collect()
     }
 
     /// The roots worth refining. The same path is often found twice (from both end conditions,
@@ -366,7 +351,7 @@ impl Problem {
     /// is lost.
     fn follow(&mut self, root: &mut Root, factor: f64) -> bool {
         self.end = if self.s_on_surface { End::Passing } else { End::Tangent };
-        if let Some((phi, shot, slope)) = self.track(root.phi, root.slope, factor) {
+        if let Some((phi, shot, slope)) = self.track(root.phi, root.slope, factor, &root.shot) {
             (root.phi, root.shot, root.slope) = (phi, shot, slope);
             return true;
         }

@@ -147,9 +147,9 @@ impl Problem {
     /// The step length τ ∈ (0, hi] from (x, v) at which `f` reaches 0, given f < 0 at τ = 0
     /// and f ≥ 0 at hi, where the step ends at `end`. First on the cubic Hermite curve through
     /// the step's two ends (RK4's own order: the dense output of the step), which costs no
-    /// integration; while [`Problem::strict`], that guess is then refined on true RK4 steps from
-    /// (x, v) by safeguarded secant steps until the bracket closes to rounding (two or three
-    /// steps where regula falsi from the step's ends took ten).
+    /// integration; then one true RK4 step from (x, v) to it, and, while [`Problem::strict`],
+    /// safeguarded secant steps on true RK4 steps until the bracket closes to rounding (two or
+    /// three steps where regula falsi from the step's ends took ten).
     fn locate(
         &self,
         x: &Vector3<f64>,
@@ -187,11 +187,10 @@ impl Problem {
         if !guess.is_finite() {
             return (hi, *end.0, *end.1); // a degenerate curve (no direction): the step's end
         }
-        if !self.strict {
-            let (mut p, mut d) = curve(guess);
-            self.shape.project(&mut p, &mut d);
-            return (guess * hi, p, d);
-        }
+        // The scan takes the one true step to the curve's event: its point lies on the
+        // integrator's own path (the curve alone strayed from it on long ellipsoids, where a
+        // step spans a turn of the geodesic, and lost roots there).
+        let one_step = !self.strict;
         // Refined on the integrator itself.
         let (mut lo, mut flo, mut up, mut fup) = (0.0, f0, hi, f1);
         let mut best = (hi, *end.0, *end.1);
@@ -201,7 +200,7 @@ impl Problem {
             let (xt, vt) = self.shape.step(x, v, tau);
             let ft = f(&xt, &vt);
             best = (tau, xt, vt);
-            if ft == 0.0 || !ft.is_finite() {
+            if ft == 0.0 || !ft.is_finite() || one_step {
                 break;
             }
             if ft < 0.0 {

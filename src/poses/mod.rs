@@ -161,12 +161,45 @@ fn range_message(model: &Model, c: usize, lo: f64, hi: f64, count: &str) -> Stri
     )
 }
 
+/// Where a batch's values of some coordinates go: per coordinate the lowest and highest value
+/// and how many leave its range, told as a pose file's are.
+struct RangeTally<'a> {
+    model: &'a Model,
+    coordinates: &'a [usize],
+    extremes: Vec<(f64, f64, usize)>,
+}
+
+impl<'a> RangeTally<'a> {
+    fn new(model: &'a Model, coordinates: &'a [usize]) -> RangeTally<'a> {
+        RangeTally { model, coordinates, extremes: vec![(f64::INFINITY, f64::NEG_INFINITY, 0); coordinates.len()] }
+    }
+
+    /// Value `v` (inside the model's units) of the `k`-th coordinate.
+    fn add(&mut self, k: usize, v: f64) {
+        let (lo, hi, outside) = &mut self.extremes[k];
+        (*lo, *hi) = (lo.min(v), hi.max(v));
+        *outside += usize::from(leaves_range(self.model, self.coordinates[k], v, v));
+    }
+
+    /// A sentence a coordinate that left its range, of `poses` poses.
+    fn messages(&self, poses: usize) -> Vec<String> {
+        self.coordinates
+            .iter()
+            .zip(&self.extremes)
+            .filter(|(_, e)| e.2 > 0)
+            .map(|(&c, &(lo, hi, outside))| {
+                range_message(self.model, c, lo, hi, &format!(" ({outside} of {poses} poses)"))
+            })
+            .collect()
+    }
+}
+
 /// Reads `source` to its end and says, per coordinate of `given` (those the source sets),
 /// where its poses leave the coordinate's range, with how many of them do; the number of
 /// poses read. A bad value fails here as it would in the run.
 pub fn scan_ranges(model: &Model, source: &mut PoseSource, given: &[usize]) -> Result<(usize, Vec<String>)> {
     let n = model.coordinates.len();
-    let mut extremes = vec![(f64::INFINITY, f64::NEG_INFINITY, 0usize); given.len()];
+    let mut tally = RangeTally::new(model, given);
     let (mut poses, mut buffer) = (0, Vec::new());
     loop {
         buffer.clear();
@@ -176,20 +209,12 @@ pub fn scan_ranges(model: &Model, source: &mut PoseSource, given: &[usize]) -> R
         }
         poses += got;
         for pose in buffer.chunks_exact(n) {
-            for (&c, (lo, hi, outside)) in given.iter().zip(extremes.iter_mut()) {
-                let v = pose[c];
-                (*lo, *hi) = (lo.min(v), hi.max(v));
-                *outside += usize::from(leaves_range(model, c, v, v));
+            for (k, &c) in given.iter().enumerate() {
+                tally.add(k, pose[c]);
             }
         }
     }
-    let messages = given
-        .iter()
-        .zip(&extremes)
-        .filter(|(_, e)| e.2 > 0)
-        .map(|(&c, &(lo, hi, outside))| range_message(model, c, lo, hi, &format!(" ({outside} of {poses} poses)")))
-        .collect();
-    Ok((poses, messages))
+    Ok((poses, tally.messages(poses)))
 }
 
 /// A CSV pose file: a header of coordinate names (any subset, any order; the others stay at
@@ -387,9 +412,7 @@ impl ArrayRows {
             let reason = format!("expected {rows} poses × {width} columns");
             return Err(Error::invalid("poses", format!("{} values", values.len()), reason));
         }
-        // Per column: the lowest and highest value and how many leave the range, as a pose
-        // file's are reported.
-        let mut extremes = vec![(f64::INFINITY, f64::NEG_INFINITY, 0usize); width];
+        let mut tally = RangeTally::new(model, &columns);
         for (r, row) in values.chunks_exact_mut(width.max(1)).enumerate().take(rows) {
             for (k, (v, &c)) in row.iter_mut().zip(&columns).enumerate() {
                 let kind = model.coordinates[c].kind;
@@ -404,17 +427,10 @@ impl ArrayRows {
                 if degrees {
                     *v *= kind.from_file_factor();
                 }
-                let (lo, hi, outside) = &mut extremes[k];
-                (*lo, *hi) = (lo.min(*v), hi.max(*v));
-                *outside += usize::from(leaves_range(model, c, *v, *v));
+                tally.add(k, *v);
             }
         }
-        let out_of_range = columns
-            .iter()
-            .zip(&extremes)
-            .filter(|(_, e)| e.2 > 0)
-            .map(|(&c, &(lo, hi, outside))| range_message(model, c, lo, hi, &format!(" ({outside} of {rows} poses)")))
-            .collect();
+        let out_of_range = tally.messages(rows);
         Ok(ArrayRows { columns, values, rows, base: model.default_pose(), next: 0, out_of_range })
     }
 

@@ -202,8 +202,7 @@ impl PyModel {
                     Poses::Grid(grid) => PoseSource::Grid(grid),
                 };
                 let lines = model.lines();
-                let mut ev =
-                    Evaluator::new_on_shared_device(&model, lines, device, chunk_poses, &moments)?.with_given(&given);
+                let mut ev = Evaluator::new(&model, lines, device, chunk_poses, &moments)?.with_given(&given);
                 let collected = ev.collect(&mut source, chunk_poses, |_| {
                     // A pending Ctrl-C (seen on the main thread only) ends the run.
                     Python::attach(|py| py.check_signals()).map_err(|e| {

@@ -311,7 +311,7 @@ pub fn run(
     }
     let wanted = |w: &str| only.is_empty() || only.iter().any(|o| o == w);
     let threads = rayon::current_num_threads();
-    let gpu = GpuContext::from_env()?;
+    let gpu = GpuContext::shared_from_env()?;
     let adapter = gpu.as_ref().map(|g| g.adapter.to_string());
     let (mut rows, mut iterations, mut notes) = (Vec::new(), Vec::new(), Vec::new());
     let mut workloads: Vec<Workload> = Vec::new();

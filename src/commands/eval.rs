@@ -47,8 +47,8 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let gpu = match args.device {
         Device::Cpu => None,
         Device::Gpu => {
-            let ctx =
-                GpuContext::from_env()?.ok_or_else(|| Error::Gpu("no GPU adapter found (try --device cpu)".into()))?;
+            let ctx = GpuContext::shared_from_env()?
+                .ok_or_else(|| Error::Gpu("no GPU adapter found (try --device cpu)".into()))?;
             eprintln!("musclewrap: sphere and cylinder cases on {}", ctx.adapter);
             let pipes = CasePipelines::new(&ctx)?;
             Some((ctx, pipes))

@@ -122,38 +122,15 @@ impl RhythmStats {
 
 impl<'m> Evaluator<'m> {
     /// An evaluator of `lines` of `model`, with moment arms about the coordinates `moments`.
-    /// With the GPU, the lines stay resident on it and chunks take at most `max_chunk_poses`
-    /// poses (fewer where the device's limits say so).
+    /// With the GPU (the process's one device, [`GpuContext::shared_from_env`], opened by the
+    /// first evaluator that needs it), the lines stay resident on it and chunks take at most
+    /// `max_chunk_poses` poses (fewer where the device's limits say so).
     pub fn new(
         model: &'m Model,
         lines: Vec<Line>,
         choice: DeviceChoice,
         max_chunk_poses: usize,
         moments: &[usize],
-    ) -> Result<Evaluator<'m>> {
-        Evaluator::open(model, lines, choice, max_chunk_poses, moments, GpuContext::from_env)
-    }
-
-    /// [`Evaluator::new`] on the process's shared device ([`GpuContext::shared_from_env`]), for
-    /// a caller that makes an evaluator a call (the Python module): the device is opened once.
-    pub fn new_on_shared_device(
-        model: &'m Model,
-        lines: Vec<Line>,
-        choice: DeviceChoice,
-        max_chunk_poses: usize,
-        moments: &[usize],
-    ) -> Result<Evaluator<'m>> {
-        Evaluator::open(model, lines, choice, max_chunk_poses, moments, GpuContext::shared_from_env)
-    }
-
-    /// [`Evaluator::new`] with the device `device` opens.
-    fn open(
-        model: &'m Model,
-        lines: Vec<Line>,
-        choice: DeviceChoice,
-        max_chunk_poses: usize,
-        moments: &[usize],
-        device: fn() -> Result<Option<GpuContext>>,
     ) -> Result<Evaluator<'m>> {
         let all: Vec<usize> = (0..lines.len()).collect();
         let (plan, rest) = Plan::new(model, &lines, &all);
@@ -173,7 +150,7 @@ impl<'m> Evaluator<'m> {
         };
         let ctx = match choice {
             DeviceChoice::Cpu => None,
-            DeviceChoice::Auto => match device()? {
+            DeviceChoice::Auto => match GpuContext::shared_from_env()? {
                 // A software adapter runs the kernels on these same CPU cores, slower than the
                 // CPU path (BENCHMARKS.md): auto takes it only when MUSCLEWRAP_BACKEND asks.
                 Some(ctx) if ctx.adapter.is_software() && BackendChoice::from_env()? == BackendChoice::Auto => {
@@ -185,7 +162,7 @@ impl<'m> Evaluator<'m> {
                 }
                 other => other,
             },
-            DeviceChoice::Gpu => Some(device()?.ok_or_else(|| {
+            DeviceChoice::Gpu => Some(GpuContext::shared_from_env()?.ok_or_else(|| {
                 Error::Gpu(
                     "no GPU adapter found (install mesa-vulkan-drivers for the software one, or use --device cpu)"
                         .into(),

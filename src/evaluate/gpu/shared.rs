@@ -1,12 +1,12 @@
-//! One device a process, for callers that make an evaluator a call (the Python module).
+//! One device a process: every evaluator, `bench` and `eval` share it (opening one costs more
+//! than a small batch; the Python module makes an evaluator a call).
 
 use super::{BackendChoice, GpuContext};
 use crate::error::Result;
 
 impl GpuContext {
     /// [`GpuContext::from_env`] opened once a process for each choice of `MUSCLEWRAP_BACKEND`
-    /// and shared from then on (an error is not kept: the next call tries again), for callers
-    /// that make an evaluator a call, where opening a device costs more than a small batch. A
+    /// and shared from then on (an error is not kept: the next call tries again). A
     /// process forked from one that had opened them opens its own (the parent's are left as
     /// they are: a device does not survive a fork).
     pub fn shared_from_env() -> Result<Option<GpuContext>> {

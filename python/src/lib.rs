@@ -257,10 +257,7 @@ impl PyModel {
         let rhythm = match rhythm.is_empty() {
             true => None,
             false => {
-                let rows: Vec<f64> = rhythm
-                    .iter()
-                    .flat_map(|p| [p.distances[0], p.distances[1], p.adjustment.to_degrees(), p.keep_error])
-                    .collect();
+                let rows: Vec<f64> = rhythm.iter().flat_map(|p| p.row()).collect();
                 Some(Array2::from_shape_vec((rhythm.len(), 4), rows).map_err(shape_err)?.into_pyarray(py))
             }
         };

@@ -23,6 +23,8 @@ use crate::evaluate::{DeviceChoice, Evaluator};
 use crate::kinematics::{body_frames, complete_pose, place_obstacles, visit_pieces, LinePiece, PoseRule};
 use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
+use crate::wrap::{ObstacleSet, Solve};
+use nalgebra::Vector3;
 
 /// One measured row of the table.
 #[derive(Clone, Debug)]
@@ -220,42 +222,67 @@ fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize
     if lines.iter().all(|l| ClosedForm::of(model, l).is_some()) {
         return Vec::new();
     }
+    let mut found: Vec<Iterations> = Vec::new();
+    for_each_wrap(model, lines, evals, |_, set, p, s| {
+        let Some(solve) = set.wrap_finite(p, s).solve else { return };
+        let k = match found.iter().position(|f| f.set == set.kind()) {
+            Some(k) => k,
+            None => {
+                found.push(Iterations::new(workload, set.kind()));
+                found.len() - 1
+            }
+        };
+        found[k].add(&solve);
+    });
+    found
+}
+
+/// Every obstacle set of `lines` at the workload's poses ([`workload_grid`], completed as a
+/// sweep completes them), pose by pose: the line's index, the placed set and its bounding
+/// points in the root frame.
+fn for_each_wrap(
+    model: &Model,
+    lines: &[Line],
+    evals: usize,
+    mut f: impl FnMut(usize, ObstacleSet, &Vector3<f64>, &Vector3<f64>),
+) {
     let grid = workload_grid(model, lines, evals);
     let rule = grid_rule(model, &grid);
     let mut q = model.default_pose();
-    let mut found: Vec<Iterations> = Vec::new();
     for pose in 0..grid.axes().iter().map(|a| a.len()).product() {
         grid.pose(pose, &mut q);
         complete_pose(model, &rule, &mut q);
         let frames = body_frames(model, &q);
         let placed = place_obstacles(model, &frames);
-        for line in lines {
+        for (l, line) in lines.iter().enumerate() {
             visit_pieces(line, &q, &frames, &placed, |piece| {
-                let LinePiece::Wrap { placed: set, p, s, .. } = piece else { return };
-                let Some(solve) = set.wrap_finite(&p.x, &s.x).solve else { return };
-                let k = match found.iter().position(|f| f.set == set.kind()) {
-                    Some(k) => k,
-                    None => {
-                        found.push(Iterations {
-                            workload: workload.to_string(),
-                            set: set.kind().to_string(),
-                            evaluations: 0,
-                            mean: 0.0,
-                            max: 0,
-                            not_converged: 0,
-                        });
-                        found.len() - 1
-                    }
-                };
-                let f = &mut found[k];
-                f.evaluations += 1;
-                f.mean += (solve.iterations as f64 - f.mean) / f.evaluations as f64;
-                f.max = f.max.max(solve.iterations);
-                f.not_converged += usize::from(!solve.converged);
+                if let LinePiece::Wrap { placed: set, p, s, .. } = piece {
+                    f(l, set, &p.x, &s.x);
+                }
             });
         }
     }
-    found
+}
+
+impl Iterations {
+    fn new(workload: &str, set: &str) -> Iterations {
+        Iterations {
+            workload: workload.to_string(),
+            set: set.to_string(),
+            evaluations: 0,
+            mean: 0.0,
+            max: 0,
+            not_converged: 0,
+        }
+    }
+
+    /// Counts one more solve.
+    fn add(&mut self, solve: &Solve) {
+        self.evaluations += 1;
+        self.mean += (solve.iterations as f64 - self.mean) / self.evaluations as f64;
+        self.max = self.max.max(solve.iterations);
+        self.not_converged += usize::from(!solve.converged);
+    }
 }
 
 fn median(v: &[f64]) -> f64 {

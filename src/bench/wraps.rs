@@ -9,9 +9,8 @@ use std::time::Instant;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::{grid_rule, workload_grid, Iterations};
+use super::{for_each_wrap, Iterations};
 use crate::error::{Error, Result};
-use crate::kinematics::{body_frames, complete_pose, place_obstacles, visit_pieces, LinePiece};
 use crate::model::{Line, Model};
 use crate::numeric::SplitMix;
 use crate::wrap::ObstacleSet;
@@ -27,24 +26,12 @@ pub(super) fn ellipsoid_lines(model: &Model) -> Vec<Line> {
 /// About `n` wraps of `lines` over ellipsoids along the model's sweep, line by line, each
 /// line's in the sweep's order.
 pub(super) fn ellipsoid_cases(model: &Model, lines: &[Line], n: usize) -> Vec<Case> {
-    let grid = workload_grid(model, lines, n);
-    let rule = grid_rule(model, &grid);
-    let poses: usize = grid.axes().iter().map(|a| a.len()).product();
     let mut per_line: Vec<Vec<Case>> = vec![Vec::new(); lines.len()];
-    let mut q = model.default_pose();
-    for pose in 0..poses {
-        grid.pose(pose, &mut q);
-        complete_pose(model, &rule, &mut q);
-        let frames = body_frames(model, &q);
-        let placed = place_obstacles(model, &frames);
-        for (line, cases) in lines.iter().zip(per_line.iter_mut()) {
-            visit_pieces(line, &q, &frames, &placed, |piece| {
-                if let LinePiece::Wrap { placed: set @ ObstacleSet::Ellipsoid(_), p, s, .. } = piece {
-                    cases.push((set, p.x, s.x));
-                }
-            });
+    for_each_wrap(model, lines, n, |l, set, p, s| {
+        if let ObstacleSet::Ellipsoid(_) = set {
+            per_line[l].push((set, *p, *s));
         }
-    }
+    });
     per_line.concat()
 }
 
@@ -81,23 +68,13 @@ pub(super) fn time_cases(cases: &[Case], reps: usize, threads: Option<usize>) ->
     })
 }
 
-/// The geodesics integrated per solve over the cases, as the table of root solves gives them.
+/// The geodesics integrated per solve over the cases, as the table of root solves gives them:
+/// the cases that solve (a bounding point inside, or a straight line past the ellipsoid, solves
+/// nothing).
 pub(super) fn geodesics(workload: &str, cases: &[Case]) -> Iterations {
-    let mut it = Iterations {
-        workload: workload.to_string(),
-        set: "ellipsoid".to_string(),
-        evaluations: 0,
-        mean: 0.0,
-        max: 0,
-        not_converged: 0,
-    };
-    // As the sweep's root-solve rows count them: the cases that solve (a bounding point inside,
-    // or a straight line past the ellipsoid, solves nothing).
+    let mut it = Iterations::new(workload, "ellipsoid");
     for solve in cases.iter().filter_map(|(set, p, s)| set.wrap_finite(p, s).solve) {
-        it.evaluations += 1;
-        it.mean += (solve.iterations as f64 - it.mean) / it.evaluations as f64;
-        it.max = it.max.max(solve.iterations);
-        it.not_converged += usize::from(!solve.converged);
+        it.add(&solve);
     }
     it
 }

@@ -346,13 +346,7 @@ impl<'m> Evaluator<'m> {
                 // Locked coordinates at their defaults, the rhythm, couplers' dependents; the
                 // poses in parallel (the rhythm's solves take tens of microseconds a pose).
                 let (model, rule) = (self.model, &self.rule);
-                rhythm = poses
-                    .par_chunks_exact_mut(n)
-                    .map(|q| complete_pose(model, rule, q))
-                    .collect::<Vec<_>>()
-                    .into_iter()
-                    .flatten()
-                    .collect();
+                rhythm = poses.par_chunks_exact_mut(n).filter_map(|q| complete_pose(model, rule, q)).collect();
                 rhythm.iter().for_each(|p| self.rhythm.add(p));
             }
             if got > 0 {

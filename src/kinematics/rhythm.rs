@@ -28,6 +28,14 @@ pub struct RhythmPose {
     pub keep_error: f64,
 }
 
+impl RhythmPose {
+    /// The pose's row of `rhythm.npy`: TS's and AI's distances, the scapula's turn from the
+    /// regression in degrees, the kept line's length error.
+    pub fn row(&self) -> [f64; 4] {
+        [self.distances[0], self.distances[1], self.adjustment.to_degrees(), self.keep_error]
+    }
+}
+
 /// The contact residual at which the solve has converged: the points' ellipsoid "radius"
 /// (1 on the surface through the point at rest) within this of 1.
 pub const CONTACT_TOLERANCE: f64 = 1e-12;

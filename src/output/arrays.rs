@@ -103,11 +103,7 @@ impl Arrays {
             chunk.poses.iter().enumerate().map(|(i, &v)| self.coordinates[i % n].to_file(v)).collect();
         self.poses.write(&poses, b.n_poses)?;
         if let Some(w) = self.rhythm.as_mut() {
-            let rows: Vec<f64> = chunk
-                .rhythm
-                .iter()
-                .flat_map(|p| [p.distances[0], p.distances[1], p.adjustment.to_degrees(), p.keep_error])
-                .collect();
+            let rows: Vec<f64> = chunk.rhythm.iter().flat_map(|p| p.row()).collect();
             w.write(&rows, chunk.rhythm.len())?;
         }
         Ok(())

@@ -354,6 +354,10 @@ def test_the_gpu_path_agrees_with_the_cpu_within_f32(k2):
     assert np.allclose(gpu.moment_arms, cpu.moment_arms, rtol=0, atol=2e-6 * scale)
     again = k2.evaluate(poses, moment_arms="swept", device="gpu")  # the device opened once
     assert np.array_equal(again.lengths, gpu.lengths)
+    # Threads sharing the one device at once (its error scopes are one stack: held in turn).
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        runs = list(pool.map(lambda _: k2.evaluate(poses, moment_arms="swept", device="gpu").lengths, range(8)))
+    assert all(np.array_equal(r, gpu.lengths) for r in runs)
 
 
 def test_evaluate_cases_answers_as_musclewrap_eval_does(tmp_path):

@@ -11,6 +11,8 @@
 
 mod wraps;
 
+use wraps::for_each_wrap;
+
 use std::time::Instant;
 
 use serde_json::json;
@@ -20,11 +22,9 @@ use crate::evaluate::gpu::lean::LeanRunner;
 use crate::evaluate::gpu::GpuContext;
 use crate::evaluate::plan::{ClosedForm, Plan};
 use crate::evaluate::{DeviceChoice, Evaluator};
-use crate::kinematics::{body_frames, complete_pose, place_obstacles, visit_pieces, LinePiece, PoseRule};
+use crate::kinematics::{complete_pose, PoseRule};
 use crate::model::{file, Line, Model};
 use crate::poses::{Grid, PoseSource};
-use crate::wrap::{ObstacleSet, Solve};
-use nalgebra::Vector3;
 
 /// One measured row of the table.
 #[derive(Clone, Debug)]
@@ -235,54 +235,6 @@ fn solver_iterations(workload: &str, model: &Model, lines: &[Line], evals: usize
         found[k].add(&solve);
     });
     found
-}
-
-/// Every obstacle set of `lines` at the workload's poses ([`workload_grid`], completed as a
-/// sweep completes them), pose by pose: the line's index, the placed set and its bounding
-/// points in the root frame.
-fn for_each_wrap(
-    model: &Model,
-    lines: &[Line],
-    evals: usize,
-    mut f: impl FnMut(usize, ObstacleSet, &Vector3<f64>, &Vector3<f64>),
-) {
-    let grid = workload_grid(model, lines, evals);
-    let rule = grid_rule(model, &grid);
-    let mut q = model.default_pose();
-    for pose in 0..grid.axes().iter().map(|a| a.len()).product() {
-        grid.pose(pose, &mut q);
-        complete_pose(model, &rule, &mut q);
-        let frames = body_frames(model, &q);
-        let placed = place_obstacles(model, &frames);
-        for (l, line) in lines.iter().enumerate() {
-            visit_pieces(line, &q, &frames, &placed, |piece| {
-                if let LinePiece::Wrap { placed: set, p, s, .. } = piece {
-                    f(l, set, &p.x, &s.x);
-                }
-            });
-        }
-    }
-}
-
-impl Iterations {
-    fn new(workload: &str, set: &str) -> Iterations {
-        Iterations {
-            workload: workload.to_string(),
-            set: set.to_string(),
-            evaluations: 0,
-            mean: 0.0,
-            max: 0,
-            not_converged: 0,
-        }
-    }
-
-    /// Counts one more solve.
-    fn add(&mut self, solve: &Solve) {
-        self.evaluations += 1;
-        self.mean += (solve.iterations as f64 - self.mean) / self.evaluations as f64;
-        self.max = self.max.max(solve.iterations);
-        self.not_converged += usize::from(!solve.converged);
-    }
 }
 
 fn median(v: &[f64]) -> f64 {

@@ -2,18 +2,20 @@
 //! ellipsoids (K2: the serratus anterior over the thorax) along the model's sweep, each solved
 //! on the f64 reference, one after another in sweep order (`ellipsoid`: each line's run of
 //! poses in turn, a thread taking a contiguous share) or shuffled (`ellipsoid_cold`: no case
-//! follows the pose before it).
+//! follows the pose before it). Also the walk of a workload's poses to its wraps, which the
+//! root-solve table takes too.
 
 use std::time::Instant;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::{for_each_wrap, Iterations};
+use super::{grid_rule, workload_grid, Iterations};
 use crate::error::{Error, Result};
+use crate::kinematics::{body_frames, complete_pose, place_obstacles, visit_pieces, LinePiece};
 use crate::model::{Line, Model};
 use crate::numeric::SplitMix;
-use crate::wrap::ObstacleSet;
+use crate::wrap::{ObstacleSet, Solve};
 
 /// One wrap: the placed ellipsoid and its bounding points, in the root frame.
 pub(super) type Case = (ObstacleSet, Vector3<f64>, Vector3<f64>);
@@ -77,4 +79,52 @@ pub(super) fn geodesics(workload: &str, cases: &[Case]) -> Iterations {
         it.add(&solve);
     }
     it
+}
+
+/// Every obstacle set of `lines` at the workload's poses ([`workload_grid`], completed as a
+/// sweep completes them), pose by pose: the line's index, the placed set and its bounding
+/// points in the root frame.
+pub(super) fn for_each_wrap(
+    model: &Model,
+    lines: &[Line],
+    evals: usize,
+    mut f: impl FnMut(usize, ObstacleSet, &Vector3<f64>, &Vector3<f64>),
+) {
+    let grid = workload_grid(model, lines, evals);
+    let rule = grid_rule(model, &grid);
+    let mut q = model.default_pose();
+    for pose in 0..grid.axes().iter().map(|a| a.len()).product() {
+        grid.pose(pose, &mut q);
+        complete_pose(model, &rule, &mut q);
+        let frames = body_frames(model, &q);
+        let placed = place_obstacles(model, &frames);
+        for (l, line) in lines.iter().enumerate() {
+            visit_pieces(line, &q, &frames, &placed, |piece| {
+                if let LinePiece::Wrap { placed: set, p, s, .. } = piece {
+                    f(l, set, &p.x, &s.x);
+                }
+            });
+        }
+    }
+}
+
+impl Iterations {
+    pub(super) fn new(workload: &str, set: &str) -> Iterations {
+        Iterations {
+            workload: workload.to_string(),
+            set: set.to_string(),
+            evaluations: 0,
+            mean: 0.0,
+            max: 0,
+            not_converged: 0,
+        }
+    }
+
+    /// Counts one more solve.
+    pub(super) fn add(&mut self, solve: &Solve) {
+        self.evaluations += 1;
+        self.mean += (solve.iterations as f64 - self.mean) / self.evaluations as f64;
+        self.max = self.max.max(solve.iterations);
+        self.not_converged += usize::from(!solve.converged);
+    }
 }

@@ -101,12 +101,9 @@ impl FullRunner {
         let max_poses = max_poses.min(by_binding).min(by_dispatch).max(1);
         let pipeline = ctx.pipeline(&shaders::full(), "evaluate")?;
         let resident = Self::resident(ctx, model, plan, moment_coordinates);
-        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let make_slot = |k| Self::slot(ctx, &pipeline, &resident, k, max_poses, n_lines, per_pose_in, n_m);
-        let slots = InFlight::new(make_slot(0), make_slot(1));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("setting up the full kernel's buffers: {e}")));
-        }
+        let slots =
+            ctx.validated("setting up the full kernel's buffers", || InFlight::new(make_slot(0), make_slot(1)))?;
         Ok(FullRunner {
             pipeline,
             slots,

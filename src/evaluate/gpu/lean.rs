@@ -266,11 +266,8 @@ impl LeanRunner {
             });
             Slot { params, frames, length, status, read, bind }
         };
-        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let slots = InFlight::new(make_slot(0), make_slot(1));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("setting up the lean kernel's buffers: {e}")));
-        }
+        let slots =
+            ctx.validated("setting up the lean kernel's buffers", || InFlight::new(make_slot(0), make_slot(1)))?;
         Ok(LeanRunner { pipeline, plan, slots, table: Vec::new(), max_poses, piece_binding })
     }
 

@@ -106,6 +106,9 @@ pub struct GpuContext {
     pub adapter: AdapterSummary,
     /// The limits the device was created with (the adapter's own, not wgpu's defaults).
     pub limits: wgpu::Limits,
+    /// Held while an error scope is open ([`GpuContext::validated`]): a device's scopes are
+    /// one stack, which threads sharing it must not interleave.
+    scopes: std::sync::Arc<std::sync::Mutex<()>>,
 }
 
 /// Every wgpu instance of the process: first a runtime folder for the drivers where the
@@ -204,7 +207,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("could not open a device on {}: {e}", adapter.get_info().name)))?;
-        Ok(Some(GpuContext { device, queue, adapter: summary, limits }))
+        Ok(Some(GpuContext { device, queue, adapter: summary, limits, scopes: Default::default() }))
     }
 
     /// [`GpuContext::open`] with the choice of `MUSCLEWRAP_BACKEND`.
@@ -214,23 +217,20 @@ impl GpuContext {
 
     /// A compute pipeline for `entry` of `kernel` (layout derived from the shader).
     pub fn pipeline(&self, kernel: &shaders::Kernel, entry: &str) -> Result<wgpu::ComputePipeline> {
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(kernel.name),
-            source: wgpu::ShaderSource::Wgsl(kernel.source.as_str().into()),
-        });
-        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("kernel {} entry {entry}: {e}", kernel.name)));
-        }
-        Ok(pipeline)
+        self.validated(&format!("kernel {} entry {entry}", kernel.name), || {
+            let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(kernel.name),
+                source: wgpu::ShaderSource::Wgsl(kernel.source.as_str().into()),
+            });
+            self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })
     }
 
     /// Largest storage binding and dispatch the device allows.

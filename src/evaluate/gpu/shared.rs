@@ -2,7 +2,7 @@
 //! than a small batch; the Python module makes an evaluator a call).
 
 use super::{BackendChoice, GpuContext};
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 impl GpuContext {
     /// [`GpuContext::from_env`] opened once a process for each choice of `MUSCLEWRAP_BACKEND`
@@ -26,5 +26,18 @@ impl GpuContext {
         let ctx = GpuContext::open(choice)?;
         shared.1.push((choice, ctx.clone()));
         Ok(ctx)
+    }
+
+    /// `make`'s device calls inside a validation error scope, the device's other scopes kept
+    /// out meanwhile (threads sharing a device share its one stack of scopes); a validation
+    /// error is an error naming `what`.
+    pub fn validated<T>(&self, what: &str, make: impl FnOnce() -> T) -> Result<T> {
+        let _held = self.scopes.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let made = make();
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(Error::Gpu(format!("{what}: {e}"))),
+            None => Ok(made),
+        }
     }
 }

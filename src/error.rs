@@ -58,6 +58,14 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// Shards that `musclewrap merge` cannot join: missing, doubled, or of another run.
+    #[error("merge: {dir}: {message}")]
+    Shard {
+        /// The shard's folder (or the shards as a whole).
+        dir: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The GPU could not do what was asked (no device, a kernel that does not compile, ...).
     #[error("GPU: {0}")]
     Gpu(String),

@@ -6,8 +6,8 @@
 //!
 //! The modules are the stops on the data's way, each importing only from those before it
 //! (`docs/architecture.md`): [`codes`] and [`frame`]; [`wrap`], the reference per obstacle set;
-//! [`model`]; [`kinematics`]; [`poses`]; [`evaluate`]; [`output`]; the jobs [`sweep`] and
-//! [`mod@bench`]; and [`commands`], the command line's thin runs over them.
+//! [`model`]; [`kinematics`]; [`poses`]; [`evaluate`]; [`output`]; the jobs [`sweep`],
+//! [`merge`] and [`mod@bench`]; and [`commands`], the command line's thin runs over them.
 //!
 //! ```
 //! use musclewrap::{Frame, ObstacleSet, Sphere, Status};
@@ -31,6 +31,7 @@ pub mod evaluate;
 pub mod fit;
 pub mod frame;
 pub mod kinematics;
+pub mod merge;
 pub mod model;
 pub mod numeric;
 pub mod output;

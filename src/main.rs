@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use musclewrap::commands::{bench, eval, fit, import, info, inspect, sweep};
+use musclewrap::commands::{bench, eval, fit, import, info, inspect, merge, sweep};
 
 #[derive(Parser)]
 #[command(name = "musclewrap", version, about = "Muscle paths wrapping over bones (Garner & Pandy obstacle sets)")]
@@ -19,6 +19,10 @@ enum Command {
     /// Sweep a model through a range of motion: every line of every muscle at every pose,
     /// lengths, status and moment arms to .npy, tables to CSV, a summary, plots and a check.
     Sweep(sweep::Args),
+    /// Join the shards of a sweep (`sweep --shard I/N`, one a task of a cluster's job array) into
+    /// the folder one sweep over all the poses writes: the same arrays, byte for byte, with the
+    /// check, summary and plots of the whole.
+    Merge(merge::Args),
     /// Print every line of a model at one pose: its points in the root frame, and each obstacle's
     /// bounding points in that obstacle's frame, with the path's length and status (JSON Lines).
     Inspect(inspect::Args),
@@ -39,6 +43,7 @@ fn main() -> ExitCode {
     let outcome = match Cli::parse().command {
         Command::Eval(args) => eval::run(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Merge(args) => merge::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Fit(args) => fit::run(&args),

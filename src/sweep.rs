@@ -13,16 +13,19 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::evaluate::{DeviceChoice, Evaluator};
-use crate::model::{GridAxis, Line, LineElement, Model};
+use crate::evaluate::{Chunk, DeviceChoice, Evaluator};
+use crate::model::{GridAxis, Line, Model};
 use crate::output::arrays::Arrays;
 use crate::output::check::{model_scale, Check, CheckStats};
 use crate::output::csv::{lines_csv, ResultsCsv};
-use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial, Partial};
-use crate::output::heatmap::{muscle_heat_maps, Grid2};
-use crate::output::plot::{muscle_plots, Curves, MAX_PLOTTED_POSES};
+use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial};
+use crate::output::heatmap::{draw_plots, Grid2};
+use crate::output::plot::{Curves, MAX_PLOTTED_POSES};
+use crate::output::shard::{ModelRecord, Settings, ShardRecord, SourceRecord};
 use crate::output::summary::{Seconds, SweepSummary};
-use crate::poses::{scan_ranges, CsvRows, Grid, MotRows, NpyRows, PoseSource};
+use crate::poses::{
+    file_fingerprint, grid_fingerprint, scan_ranges, CsvRows, Grid, MotRows, NpyRows, PoseSource, Shard,
+};
 
 /// Where the poses come from.
 #[derive(Clone, Debug)]
@@ -64,6 +67,20 @@ pub struct SweepOptions {
     /// Set when the run should stop (the command's SIGINT handler): the run ends with
     /// [`Error::Interrupted`] at its next chunk, every file it began removed.
     pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
+    /// Run one shard of the poses (`--shard I/N`), for `musclewrap merge` to join: no plots
+    /// (the merge draws the whole's), the poses numbered as in the whole source.
+    pub shard: Option<ShardRun>,
+}
+
+/// A shard to run, and how its model was loaded (for the merge to load it again).
+#[derive(Clone, Debug)]
+pub struct ShardRun {
+    /// Which shard.
+    pub shard: Shard,
+    /// The MODEL argument as given.
+    pub model_argument: String,
+    /// Whether an OpenSim model's unsupported wraps were left out.
+    pub skip_unsupported: bool,
 }
 
 /// What happens along a sweep, for the caller to show.
@@ -96,13 +113,6 @@ pub struct SweepReport {
     pub files: Vec<PathBuf>,
     /// The summary as written.
     pub summary: serde_json::Value,
-}
-
-/// The line with its obstacles removed: the straight-line model of Garner & Pandy's Figs 8-9.
-pub fn straight_line(line: &Line) -> Line {
-    let mut l = line.clone();
-    l.elements.retain(|e| matches!(e, LineElement::Point(_)));
-    l
 }
 
 /// An opened pose source: the source, the coordinates moment arms are taken about, the grid
@@ -190,34 +200,35 @@ fn replaced_values(model: &Model, given: &[usize]) -> Vec<String> {
         .collect()
 }
 
-/// The plots of a 1-D sweep's `curves` or a 2-D grid's `heat` (none without them), and what
-/// the summary and the terminal say of them.
-fn draw_plots(
-    model: &Model,
-    lines: &[Line],
-    curves: Option<&Curves>,
-    heat: Option<&Grid2>,
-    opts: &SweepOptions,
-) -> (Vec<Partial>, String) {
-    let drawn = match (curves, heat) {
-        _ if !opts.plots => return (Vec::new(), "no plots (--no-plots)".to_string()),
-        (Some(c), _) => muscle_plots(model, lines, c, &opts.out_dir)
-            .map(|p| (p, "plots: per muscle, <muscle>.svg and .png: length and moment arm against the swept coordinate")),
-        (None, Some(g)) => muscle_heat_maps(model, g, &opts.out_dir).map(|p| {
-            (p, "plots: per muscle, <muscle>.svg and .png: heat maps of length and of the moment arms over the two swept coordinates")
-        }),
-        (None, None) => {
-            return (
-                Vec::new(),
-                format!(
-                    "no plots: they are drawn for grid sweeps of one or two coordinates of at most {MAX_PLOTTED_POSES} poses (pose files and larger grids have none)"
-                ),
-            )
-        }
+/// Where a shard's poses came from, with the source's fingerprint.
+fn source_record(model: &Model, input: &PoseInput) -> Result<SourceRecord> {
+    let file = |kind: &str, path: &std::path::Path, renames: &[(String, String)]| -> Result<SourceRecord> {
+        let (name, fingerprint) = (path.display().to_string(), file_fingerprint(path)?);
+        Ok(SourceRecord { kind: kind.into(), name, fingerprint, renames: renames.to_vec() })
     };
-    match drawn {
-        Ok((files, what)) => (files, what.to_string()),
-        Err(e) => (Vec::new(), format!("plots failed: {e}")),
+    match input {
+        PoseInput::Grid(axes) => Ok(SourceRecord {
+            kind: "grid".into(),
+            name: "grid".into(),
+            fingerprint: grid_fingerprint(model, axes),
+            renames: Vec::new(),
+        }),
+        PoseInput::Csv(p) => file("csv", p, &[]),
+        PoseInput::Npy(p) => file("npy", p, &[]),
+        PoseInput::Mot(p, renames) => file("mot", p, renames),
+    }
+}
+
+/// The settings of `opts` that shape the outputs, as a shard records them.
+fn settings(opts: &SweepOptions, results_csv: bool) -> Settings {
+    Settings {
+        device: format!("{:?}", opts.device).to_lowercase(),
+        check: opts.check,
+        straight: opts.straight,
+        plots: opts.plots,
+        results_csv,
+        strict: opts.strict,
+        joint_moment_arms: opts.joint_moment_arms,
     }
 }
 
@@ -233,12 +244,27 @@ pub fn run(
     // The poses first, a pose file read through once: one that cannot be read, or (strict)
     // that leaves a coordinate's range, leaves the previous run's files alone.
     let (range_warnings, file_poses) = check_pose_file(model, &input, opts.strict)?;
+    let source_record = opts.shard.as_ref().map(|_| source_record(model, &input)).transpose()?;
     let (mut source, swept, grid_axes, mut notes) = open_poses(model, input)?;
     notes.extend(replaced_values(model, &swept));
     let lines = model.lines();
-    let rows = source.len_hint().or(file_poses).map(|n| n * lines.len());
-    let (write_results, results_note) = results_csv_wanted(opts.results_csv, rows);
+    // The whole source's poses (a pose file's counted as it was read through above).
+    let whole = source.len_hint().or(file_poses);
+    let (write_results, results_note) = results_csv_wanted(opts.results_csv, whole.map(|n| n * lines.len()));
     notes.extend(results_note);
+    // A shard: its range of the whole, its poses numbered from the range's start.
+    let range = opts.shard.as_ref().map(|s| s.shard.range(whole.unwrap_or(0)));
+    if let (Some(run), Some(r)) = (&opts.shard, &range) {
+        source = source.window(r.clone());
+        notes.push(format!(
+            "shard {}: poses {}..{} of {} (no plots: musclewrap merge draws the whole's)",
+            run.shard,
+            r.start,
+            r.end,
+            whole.unwrap_or(0)
+        ));
+    }
+    let first_pose = range.as_ref().map_or(0, |r| r.start);
     for note in notes.iter().chain(&range_warnings) {
         events(Event::Note(note));
     }
@@ -274,9 +300,10 @@ pub fn run(
         None
     };
     let total = source.len_hint();
-    let plotting = opts.plots && swept.len() == 1 && total.is_some_and(|n| n <= MAX_PLOTTED_POSES);
+    let plots = opts.plots && opts.shard.is_none();
+    let plotting = plots && swept.len() == 1 && total.is_some_and(|n| n <= MAX_PLOTTED_POSES);
     let mut curves = plotting.then(|| Curves::new(model, swept[0], opts.straight));
-    let mut heat = match (opts.plots, &grid_axes, total) {
+    let mut heat = match (plots, &grid_axes, total) {
         (true, Some(axes), Some(n)) if n <= MAX_PLOTTED_POSES => Grid2::new(model, &lines, axes),
         _ => None,
     };
@@ -284,7 +311,7 @@ pub fn run(
     // coordinate alone.
     let mut straight = match plotting && opts.straight {
         true => {
-            let straight_lines = lines.iter().map(straight_line).collect();
+            let straight_lines = lines.iter().map(Line::straight).collect();
             Some(Evaluator::new(model, straight_lines, DeviceChoice::Cpu, opts.chunk_poses, &swept[..1])?)
         }
         false => None,
@@ -299,6 +326,7 @@ pub fn run(
         if interrupted() {
             return Err(Error::Interrupted);
         }
+        let chunk = Chunk { first_pose: first_pose + chunk.first_pose, ..chunk };
         arrays.write(&chunk)?;
         if let Some(j) = joint.as_mut() {
             arrays.write_joint(&j.evaluate(chunk.poses, chunk.batch.n_poses)?)?;
@@ -319,7 +347,7 @@ pub fn run(
         Ok(())
     })?;
     let eval_seconds = t_eval.elapsed().as_secs_f64();
-    if n == 0 {
+    if whole == Some(0) || (n == 0 && opts.shard.is_none()) {
         return Err(Error::Poses {
             source_name: opts.model_source.clone(),
             message: "no poses to evaluate (an empty pose file or grid)".into(),
@@ -332,7 +360,10 @@ pub fn run(
     let check_seconds = t_check.elapsed().as_secs_f64();
 
     let t_plot = Instant::now();
-    let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), opts);
+    let (plot_files, plots) = match &opts.shard {
+        Some(_) => (Vec::new(), "no plots in a shard: musclewrap merge draws the whole's".to_string()),
+        None => draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), opts.plots, out),
+    };
     let plot_seconds = t_plot.elapsed().as_secs_f64();
 
     // Everything is written under temporary names: move the files into place, the summary last.
@@ -346,7 +377,7 @@ pub fn run(
         return Err(Error::Interrupted);
     }
     let mut files = commit_all(staged)?;
-    let summary = SweepSummary {
+    let mut summary = SweepSummary {
         model,
         model_source: &opts.model_source,
         lines: &lines,
@@ -370,6 +401,27 @@ pub fn run(
         rhythm: evaluator.rhythm_stats(),
     }
     .to_json();
+    if let (Some(run), Some(range), Some(source)) = (&opts.shard, range, source_record) {
+        let record = ShardRecord {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            index: run.shard.index,
+            count: run.shard.count,
+            first_pose: range.start,
+            poses: n,
+            total_poses: whole.unwrap_or(0),
+            source,
+            model: ModelRecord {
+                argument: run.model_argument.clone(),
+                skip_unsupported: run.skip_unsupported,
+                fingerprint: model.fingerprint(),
+            },
+            settings: settings(opts, write_results),
+            swept: swept.clone(),
+            grid: grid_axes.clone(),
+            rhythm: evaluator.rhythm_stats(),
+        };
+        summary["shard"] = serde_json::to_value(&record).expect("a shard record serialises");
+    }
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("a JSON value serialises");
     write_atomic(&summary_path, text.as_bytes())?;

@@ -21,6 +21,7 @@ const STOPS: &[(&str, usize)] = &[
     ("evaluate", 6),
     ("output", 7),
     ("sweep", 8),
+    ("merge", 8),
     ("bench", 8),
     ("compare", 8),
     ("commands", 9),

@@ -387,6 +387,7 @@ fn a_sweep_reports_progress_as_chunks_finish() {
         strict: false,
         joint_moment_arms: false,
         interrupt: None,
+        shard: None,
     };
     let mut counts = Vec::new();
     let report = run(&model, PoseInput::Grid(axes), &opts, &mut |e| {

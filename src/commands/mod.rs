@@ -7,6 +7,7 @@ pub mod fit;
 pub mod import;
 pub mod info;
 pub mod inspect;
+pub mod merge;
 pub mod sweep;
 
 use crate::error::Result;

@@ -9,8 +9,9 @@ use crate::evaluate::DeviceChoice;
 use crate::model::file::check_grid;
 use crate::model::{osim, Model};
 use crate::output::files::check_writable;
+use crate::poses::Shard;
 use crate::poses::{out_of_range, parse_grid_arg};
-use crate::sweep::{Event, PoseInput, SweepOptions, SweepReport};
+use crate::sweep::{Event, PoseInput, ShardRun, SweepOptions, SweepReport};
 
 /// Arguments of `musclewrap sweep`.
 #[derive(clap::Args)]
@@ -72,6 +73,10 @@ pub struct Args {
     /// coordinates (total derivatives along a rhythm or a coupler).
     #[arg(long)]
     pub joint_moment_arms: bool,
+    /// Run shard I of N (I from 0, as $SLURM_ARRAY_TASK_ID counts): the I-th of N contiguous,
+    /// near-equal ranges of the poses, for `musclewrap merge` to join (examples/slurm/).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 /// Set by SIGINT (Ctrl-C) during a sweep.
@@ -109,6 +114,7 @@ pub enum Device {
 pub fn run(args: &Args) -> Result<ExitCode> {
     let (model, model_source) = load_model(&args.model, osim::Options { skip_unsupported: args.skip_unsupported })?;
     let input = pose_input(args, &model, &model_source)?;
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     check_writable(&args.out)?;
     let opts = SweepOptions {
         out_dir: args.out.clone(),
@@ -130,6 +136,11 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         strict: args.strict,
         joint_moment_arms: args.joint_moment_arms,
         interrupt: Some(on_interrupt()),
+        shard: shard.map(|shard| ShardRun {
+            shard,
+            model_argument: args.model.clone(),
+            skip_unsupported: args.skip_unsupported,
+        }),
     };
     let mut progress = Progress::new(args.quiet);
     let report = crate::sweep::run(&model, input, &opts, &mut |e| progress.show(e))?;

@@ -94,7 +94,7 @@ pub struct Evaluator<'m> {
 }
 
 /// What a model's shoulder rhythm came to over the poses an [`Evaluator`] completed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RhythmStats {
     /// Poses the rhythm computed.
     pub poses: usize,
@@ -109,6 +109,20 @@ pub struct RhythmStats {
 }
 
 impl RhythmStats {
+    /// The stats of `self`'s poses and `other`'s together (the shards of a merge).
+    pub fn join(&self, other: &RhythmStats) -> RhythmStats {
+        RhythmStats {
+            poses: self.poses + other.poses,
+            max_distance: [
+                self.max_distance[0].max(other.max_distance[0]),
+                self.max_distance[1].max(other.max_distance[1]),
+            ],
+            max_adjustment_degrees: self.max_adjustment_degrees.max(other.max_adjustment_degrees),
+            not_converged: self.not_converged + other.not_converged,
+            max_keep_error: self.max_keep_error.max(other.max_keep_error),
+        }
+    }
+
     fn add(&mut self, p: &RhythmPose) {
         self.poses += 1;
         for (m, d) in self.max_distance.iter_mut().zip(p.distances) {

@@ -130,7 +130,7 @@ const DEGREE: f64 = std::f64::consts::PI / 180.0;
 
 /// One axis of a grid sweep: a coordinate and its evenly spaced values, each computed when it
 /// is asked for, so that a grid of 10^8 poses holds no list of them.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct GridAxis {
     /// Index into [`Model::coordinates`].
     pub coordinate: usize,

@@ -70,6 +70,13 @@ pub struct Line {
 }
 
 impl Line {
+    /// The line with its obstacles removed: the straight-line model of Garner & Pandy's Figs 8-9.
+    pub fn straight(&self) -> Line {
+        let mut l = self.clone();
+        l.elements.retain(|e| matches!(e, LineElement::Point(_)));
+        l
+    }
+
     /// Line `k` of `muscle`'s N lines: t_o = (k + ½)/N, the middle of the k-th of N equal parts,
     /// and t_i = t_map(t_o).
     pub fn new(muscle_index: usize, muscle: &Muscle, k: usize) -> Line {

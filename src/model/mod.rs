@@ -97,6 +97,20 @@ pub struct Body {
 }
 
 impl Model {
+    /// A fingerprint of the model as musclewrap read it (every body, joint, obstacle, muscle and
+    /// number, exactly, as its `Debug` text gives them): shards merge only when theirs agree.
+    /// The rhythm's rest cache, filled on first use, is left out.
+    pub fn fingerprint(&self) -> String {
+        use std::fmt::Write;
+        let mut model = self.clone();
+        if let Some(r) = model.rhythm.as_mut() {
+            r.rest_cache = Default::default();
+        }
+        let mut h = crate::numeric::Fnv1a::default();
+        write!(h, "{model:?}").expect("hashing a model cannot fail");
+        h.hex()
+    }
+
     /// Whether coordinate `c` is a rhythm's driver (no joint takes it; the rhythm moves the
     /// joints from it).
     pub fn is_driver(&self, c: usize) -> bool {
@@ -179,5 +193,25 @@ impl Model {
                 p.point = frame.to_parent(&(x + n * lift.clearance));
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// A model's fingerprint is the same before and after its rhythm's rest cache fills (the
+    /// merge loads the model afresh; the shards had evaluated theirs), and changes with a
+    /// number of the model.
+    #[test]
+    fn the_fingerprint_is_of_the_model_alone() {
+        let model = super::file::k2_shoulder().unwrap();
+        let before = model.fingerprint();
+        let rule = crate::kinematics::PoseRule::new(&model, &model.rhythm.as_ref().unwrap().drivers);
+        let mut pose = model.default_pose();
+        crate::kinematics::complete_pose(&model, &rule, &mut pose).expect("the rhythm runs");
+        assert!(model.rhythm.as_ref().unwrap().rest_cache.get().is_some());
+        assert_eq!(model.fingerprint(), before);
+        let mut other = model.clone();
+        other.coordinates[0].default += 1e-12;
+        assert_ne!(other.fingerprint(), before);
     }
 }

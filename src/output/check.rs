@@ -90,6 +90,15 @@ impl Check {
         }
     }
 
+    /// Changes each sampled pose by `f` before the check: the merge completes the poses it
+    /// reads back from poses.npy (rounded to 1e-9 degrees there) again, as the run did, so
+    /// that the reference runs at the poses the shards evaluated.
+    pub fn repose(&mut self, mut f: impl FnMut(&mut [f64])) {
+        for s in &mut self.samples {
+            f(&mut s.pose);
+        }
+    }
+
     /// Re-evaluates the samples with the f64 reference. A status disagreement counts as near
     /// the threshold when the reference's own status changes within ±1e-4 rad of any coordinate
     /// of `swept`.

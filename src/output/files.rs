@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 /// A file being written under its temporary name, removed when dropped unless committed.
+#[derive(Debug)]
 pub struct Partial {
     path: PathBuf,
     partial: PathBuf,

@@ -109,3 +109,146 @@ impl NpyWriter {
         Ok(target)
     }
 }
+
+/// What an .npy file's header says: its dtype, its shape and where its data begin.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NpyHeader {
+    /// NumPy's dtype string, e.g. `<f8`.
+    pub descr: String,
+    /// The shape, rows first.
+    pub shape: Vec<usize>,
+    /// The byte where the data begin.
+    pub data_start: u64,
+}
+
+/// Reads the header of an .npy file of format 1.0, C order (as [`NpyWriter`] writes them).
+pub fn read_header(path: &Path) -> Result<NpyHeader> {
+    use std::io::Read;
+    let name = path.display().to_string();
+    let bad = |why: &str| Error::invalid(name.clone(), "its header", why.to_string());
+    let mut file = std::fs::File::open(path).map_err(|source| Error::Io { path: name.clone(), source })?;
+    let mut start = [0u8; 10];
+    file.read_exact(&mut start).map_err(|_| bad("shorter than an .npy header"))?;
+    if &start[..8] != b"\x93NUMPY\x01\x00" {
+        return Err(bad("not an .npy file of format 1.0"));
+    }
+    let len = usize::from(u16::from_le_bytes([start[8], start[9]]));
+    let mut text = vec![0u8; len];
+    file.read_exact(&mut text).map_err(|_| bad("ends inside its header"))?;
+    let text = String::from_utf8(text).map_err(|_| bad("a header that is not text"))?;
+    let value_of = |key: &str| {
+        let at = text.find(&format!("'{key}': ")).ok_or_else(|| bad(&format!("no '{key}'")))?;
+        Ok::<&str, Error>(&text[at + key.len() + 4..])
+    };
+    let descr = value_of("descr")?.trim_start_matches('\'').split('\'').next().unwrap_or_default().to_string();
+    if !value_of("fortran_order")?.starts_with("False") {
+        return Err(bad("Fortran order"));
+    }
+    let shape = value_of("shape")?;
+    let inside = shape.strip_prefix('(').and_then(|s| s.split(')').next()).ok_or_else(|| bad("an unreadable shape"))?;
+    let shape = inside
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<usize>().map_err(|_| bad("an unreadable shape")))
+        .collect::<Result<Vec<usize>>>()?;
+    if shape.is_empty() {
+        return Err(bad("a shape of no dimensions: not a table of rows"));
+    }
+    Ok(NpyHeader { descr, shape, data_start: 10 + len as u64 })
+}
+
+/// The bytes an element of `descr` takes (the dtypes [`NpyWriter`] writes).
+fn element_size(descr: &str) -> Option<u64> {
+    match descr {
+        "<f8" => Some(8),
+        "<f4" => Some(4),
+        "|u1" => Some(1),
+        _ => None,
+    }
+}
+
+/// Writes `out` (under its temporary name, to be committed with a run's others) as the rows of
+/// `parts` one after another: the same dtype and row shape, each part's data bytes copied as
+/// they are, so that the result is the file one writer would have written for all the rows.
+pub fn concatenate(parts: &[std::path::PathBuf], out: &Path) -> Result<Partial> {
+    let first =
+        parts.first().ok_or_else(|| Error::invalid(out.display().to_string(), "no parts", "nothing to join"))?;
+    let head = read_header(first)?;
+    let size = element_size(&head.descr)
+        .ok_or_else(|| Error::invalid(first.display().to_string(), &head.descr, "a dtype musclewrap does not write"))?;
+    let mut rows = 0;
+    for p in parts {
+        let h = read_header(p)?;
+        if h.descr != head.descr || h.shape[1..] != head.shape[1..] {
+            return Err(Error::invalid(
+                p.display().to_string(),
+                format!("dtype {} shape {:?}", h.descr, h.shape),
+                format!(
+                    "{} has dtype {} and rows of shape {:?}: the parts do not join",
+                    first.display(),
+                    head.descr,
+                    &head.shape[1..]
+                ),
+            ));
+        }
+        let per_row: u64 = h.shape[1..].iter().map(|&d| d as u64).product::<u64>() * size;
+        let len = std::fs::metadata(p).map_err(|source| Error::Io { path: p.display().to_string(), source })?.len();
+        if len != h.data_start + per_row * h.shape[0] as u64 {
+            return Err(Error::invalid(
+                p.display().to_string(),
+                format!("{len} bytes"),
+                format!("its header says {} rows of {per_row} bytes after a {}-byte header", h.shape[0], h.data_start),
+            ));
+        }
+        rows += h.shape[0];
+    }
+    let target = Partial::new(out);
+    let file = std::fs::File::create(target.partial()).map_err(|e| target.error(e))?;
+    let mut file = std::io::BufWriter::new(file);
+    let shape: Vec<usize> = [rows].iter().chain(&head.shape[1..]).copied().collect();
+    file.write_all(&header(&head.descr, &shape)).map_err(|e| target.error(e))?;
+    for p in parts {
+        let io = |source| Error::Io { path: p.display().to_string(), source };
+        let mut part = std::fs::File::open(p).map_err(io)?;
+        part.seek(SeekFrom::Start(read_header(p)?.data_start)).map_err(io)?;
+        std::io::copy(&mut part, &mut file).map_err(|e| target.error(e))?;
+    }
+    let file = file.into_inner().map_err(|e| target.error(e.into_error()))?;
+    file.sync_all().map_err(|e| target.error(e))?;
+    Ok(target)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows written in three files and joined are the file one writer writes for all of them,
+    /// byte for byte, numpy's header included; parts that do not join are refused.
+    #[test]
+    fn parts_joined_are_the_file_written_whole() {
+        let dir = std::env::temp_dir().join(format!("musclewrap-npy-join-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let values: Vec<f64> = (0..7 * 3).map(|v| v as f64 * 0.1).collect();
+        let write = |name: &str, rows: std::ops::Range<usize>| {
+            let mut w = NpyWriter::create::<f64>(&dir.join(name), &[3]).unwrap();
+            w.write(&values[rows.start * 3..rows.end * 3], rows.len()).unwrap();
+            w.finish().unwrap().commit().unwrap()
+        };
+        let whole = write("whole.npy", 0..7);
+        let parts = vec![write("a.npy", 0..2), write("b.npy", 2..2), write("c.npy", 2..7)];
+        let joined = concatenate(&parts, &dir.join("joined.npy")).unwrap().commit().unwrap();
+        assert_eq!(std::fs::read(&joined).unwrap(), std::fs::read(&whole).unwrap());
+        assert_eq!(read_header(&joined).unwrap().shape, vec![7, 3]);
+        let mut w = NpyWriter::create::<f32>(&dir.join("f32.npy"), &[3]).unwrap();
+        w.write(&[1f32, 2.0, 3.0], 1).unwrap();
+        let f32 = w.finish().unwrap().commit().unwrap();
+        let e = concatenate(&[whole.clone(), f32], &dir.join("no.npy")).unwrap_err().to_string();
+        assert!(e.contains("f32.npy") && e.contains("<f4") && e.contains("do not join"), "{e}");
+        std::fs::write(dir.join("short.npy"), &std::fs::read(&whole).unwrap()[..140]).unwrap();
+        let e = concatenate(&[whole, dir.join("short.npy")], &dir.join("no.npy")).unwrap_err().to_string();
+        assert!(e.contains("short.npy") && e.contains("140 bytes"), "{e}");
+        assert!(!dir.join("no.npy").exists() && !dir.join("no.npy.partial").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -6,10 +6,12 @@
 //! and grids are in degrees.
 
 mod mot;
+mod shard;
 
 use std::io::Read;
 
 pub use mot::MotRows;
+pub use shard::{file_fingerprint, grid_fingerprint, Shard};
 
 use crate::error::{Error, Result};
 use crate::model::{CoordinateKind, GridAxis, Model, MAX_POSE_DEGREES};
@@ -67,10 +69,10 @@ pub trait RowReader {
 }
 
 impl PoseSource {
-    /// Number of poses, when known in advance.
+    /// Number of poses, when known in advance (before any is read).
     pub fn len_hint(&self) -> Option<usize> {
         match self {
-            PoseSource::Grid(g) => Some(g.total),
+            PoseSource::Grid(g) => Some(g.total - g.next),
             PoseSource::Rows(r) => r.len_hint(),
         }
     }

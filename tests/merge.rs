@@ -241,3 +241,144 @@ fn a_merge_missing_doubled_or_foreign_shard_is_refused() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+const SLURM_GRID: [&str; 9] = [
+    "k2_shoulder",
+    "--grid",
+    "th_elevation=10:120:10",
+    "--grid",
+    "th_plane_of_elevation=0:90:15",
+    "--device",
+    "cpu",
+    "--check",
+    "200",
+];
+
+fn example(script: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/slurm").join(script)
+}
+
+/// examples/slurm's two job scripts run by hand as a job array of three tasks and the merge
+/// after it would run them (Slurm's array variables set): the merged folder is the single
+/// run's. This runs wherever bash does; the next test runs them on Slurm itself.
+#[test]
+fn the_slurm_example_s_steps_run_by_hand_merge_into_the_single_run() {
+    let dir = temp("slurm-by-hand");
+    let single = dir.join("single");
+    run(&[&["sweep", "--quiet", "--out", path(&single)], &SLURM_GRID[..]].concat(), true);
+    let run_dir = dir.join("run");
+    for task in 0..3 {
+        let out = Command::new("bash")
+            .arg(example("sweep.sbatch"))
+            .arg(&run_dir)
+            .args(SLURM_GRID)
+            .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "0")
+            .env("SLURM_ARRAY_TASK_MAX", "2")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "task {task}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let out = Command::new("bash")
+        .arg(example("merge.sbatch"))
+        .arg(&run_dir)
+        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "merge: {}", String::from_utf8_lossy(&out.stderr));
+    same_outputs(&single, &run_dir.join("merged"));
+    // A task run again alone (`SHARDS=3 sbatch --array=1 ...`: an array of one) rewrites its
+    // shard as it was, and the merge again gives the single run.
+    let lengths = std::fs::read(run_dir.join("shard-1/lengths.npy")).unwrap();
+    let out = Command::new("bash")
+        .arg(example("sweep.sbatch"))
+        .arg(&run_dir)
+        .args(SLURM_GRID)
+        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
+        .env("SHARDS", "3")
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_ARRAY_TASK_MIN", "1")
+        .env("SLURM_ARRAY_TASK_MAX", "1")
+        .env("SLURM_ARRAY_TASK_COUNT", "1")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "task 1 again: {}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(run_dir.join("shard-1/lengths.npy")).unwrap(), lengths);
+    let out = Command::new("bash")
+        .arg(example("merge.sbatch"))
+        .arg(&run_dir)
+        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "merge again: {}", String::from_utf8_lossy(&out.stderr));
+    same_outputs(&single, &run_dir.join("merged"));
+    // An array that does not start at 0, without SHARDS, is refused before anything runs.
+    let out = Command::new("bash")
+        .arg(example("sweep.sbatch"))
+        .arg(dir.join("bad"))
+        .args(SLURM_GRID)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_ARRAY_TASK_MIN", "1")
+        .env("SLURM_ARRAY_TASK_MAX", "3")
+        .output()
+        .unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("0-(N-1)"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// examples/slurm/submit.sh on a real Slurm: three shards as a job array, the merge a job
+/// that depends on it, equal to the single run. Where no Slurm answers (`sinfo`), it skips
+/// loudly; with MUSCLEWRAP_REQUIRE_SLURM=1 (.ci/run sets it once tools/slurm_local.sh has
+/// started one) that fails instead.
+#[test]
+fn the_slurm_example_runs_on_slurm() {
+    let sinfo = Command::new("sinfo").args(["-h", "-o", "%t"]).output();
+    let idle = sinfo.as_ref().is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("idle"));
+    if !idle {
+        let why = match &sinfo {
+            Err(e) => format!("sinfo: {e}"),
+            Ok(o) => format!("sinfo: no idle node ({})", String::from_utf8_lossy(&o.stdout).trim()),
+        };
+        assert!(
+            std::env::var("MUSCLEWRAP_REQUIRE_SLURM").as_deref() != Ok("1"),
+            "a Slurm is required (MUSCLEWRAP_REQUIRE_SLURM=1) but {why}"
+        );
+        eprintln!("\n*** SKIPPED the_slurm_example_runs_on_slurm: {why}. `sudo bash tools/slurm_local.sh install && sudo bash tools/slurm_local.sh start` starts a single-node Slurm. ***\n");
+        return;
+    }
+    let dir = temp("slurm");
+    let single = dir.join("single");
+    run(&[&["sweep", "--quiet", "--out", path(&single)], &SLURM_GRID[..]].concat(), true);
+    let run_dir = dir.join("run");
+    let out = Command::new("timeout")
+        .arg("300")
+        .arg("bash")
+        .arg(example("submit.sh"))
+        .arg("3")
+        .arg(&run_dir)
+        .args(SLURM_GRID)
+        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
+        .env("WAIT", "1")
+        .output()
+        .unwrap();
+    let logs = std::fs::read_dir(run_dir.join("logs"))
+        .map(|d| {
+            d.flatten()
+                .map(|e| format!("{}:\n{}", e.path().display(), std::fs::read_to_string(e.path()).unwrap_or_default()))
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .unwrap_or_default();
+    assert!(
+        out.status.success(),
+        "submit.sh: {}{}\n{logs}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    same_outputs(&single, &run_dir.join("merged"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

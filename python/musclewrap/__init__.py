@@ -33,6 +33,7 @@ from ._musclewrap import GpuError, ModelError, __version__
 __all__ = [
     "Model",
     "Evaluation",
+    "concatenate",
     "evaluate_cases",
     "ModelError",
     "GpuError",
@@ -137,6 +138,45 @@ class Evaluation:
             f"musclewrap.Evaluation({self.lengths.shape[0]} poses x {self.lengths.shape[1]} lines, "
             f"moment arms about {list(self.moment_arm_coordinates)}, on {where})"
         )
+
+
+def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
+    """One Evaluation of the poses of ``evaluations``, one after another: what one ``evaluate``
+    of all their poses returns (a pose's answer does not depend on the poses around it), for
+    the chunks a Dask, Ray or multiprocessing map hands back in order.
+
+    Raises ValueError for an empty sequence, or evaluations that cannot be one: other lines,
+    coordinates or moment-arm coordinates, angles in degrees in one and radians in another, the
+    rhythm in one and not another, or lines run on other devices (float32 in one, float64 in
+    another), naming the first that differs.
+    """
+    evaluations = list(evaluations)
+    if not evaluations:
+        raise ValueError("concatenate: no evaluations to join")
+    for k, e in enumerate(evaluations):
+        if not isinstance(e, Evaluation):
+            raise TypeError(f"concatenate: evaluations[{k}] is a {type(e).__name__}, not a musclewrap.Evaluation")
+    first = evaluations[0]
+    for k, e in enumerate(evaluations[1:], start=1):
+        for what in ("lines", "coordinates", "moment_arm_coordinates", "degrees", "on_gpu"):
+            if getattr(e, what) != getattr(first, what):
+                raise ValueError(
+                    f"concatenate: evaluations[{k}].{what} is {getattr(e, what)!r}, evaluations[0]'s "
+                    f"{getattr(first, what)!r}: they are not one evaluation's chunks"
+                )
+        if (e.rhythm is None) != (first.rhythm is None):
+            raise ValueError(f"concatenate: the rhythm ran in evaluations[{k}] but not in evaluations[0], or the other way")
+    joined = Evaluation.__new__(Evaluation)
+    for name in ("lengths", "status", "flags", "moment_arms", "poses"):
+        setattr(joined, name, np.concatenate([getattr(e, name) for e in evaluations]))
+    joined.rhythm = None if first.rhythm is None else np.concatenate([e.rhythm for e in evaluations])
+    for name in ("moment_arm_coordinates", "coordinates", "lines", "on_gpu", "gpu_kernel", "degrees"):
+        setattr(joined, name, getattr(first, name))
+    adapters = [e.adapter for e in evaluations if e.adapter is not None]
+    joined.adapter = "; ".join(dict.fromkeys(adapters)) if adapters else None
+    joined.gpu_fallbacks = sum(e.gpu_fallbacks for e in evaluations)
+    joined.notes = list(dict.fromkeys(n for e in evaluations for n in e.notes))
+    return joined
 
 
 class Model:

@@ -45,7 +45,9 @@ fn py_err(e: Error) -> PyErr {
         Error::Gpu(_) => GpuError::new_err(message),
         Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
         Error::Plot(_) => PyRuntimeError::new_err(message),
-        Error::InvalidInput { .. } | Error::Parse { .. } | Error::Poses { .. } => PyValueError::new_err(message),
+        Error::InvalidInput { .. } | Error::Parse { .. } | Error::Poses { .. } | Error::Shard { .. } => {
+            PyValueError::new_err(message)
+        }
     }
 }
 

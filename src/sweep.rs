@@ -14,13 +14,12 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::evaluate::{Chunk, DeviceChoice, Evaluator};
-use crate::model::{GridAxis, Line, Model};
+use crate::model::{GridAxis, Model};
 use crate::output::arrays::Arrays;
 use crate::output::check::{model_scale, Check, CheckStats};
 use crate::output::csv::{lines_csv, ResultsCsv};
 use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial};
-use crate::output::heatmap::{draw_plots, Grid2};
-use crate::output::plot::{Curves, MAX_PLOTTED_POSES};
+use crate::output::plots::Plots;
 use crate::output::shard::{ModelRecord, Settings, ShardRecord, SourceRecord};
 use crate::output::summary::{Seconds, SweepSummary};
 use crate::poses::{
@@ -301,21 +300,8 @@ pub fn run(
     };
     let total = source.len_hint();
     let plots = opts.plots && opts.shard.is_none();
-    let plotting = plots && swept.len() == 1 && total.is_some_and(|n| n <= MAX_PLOTTED_POSES);
-    let mut curves = plotting.then(|| Curves::new(model, swept[0], opts.straight));
-    let mut heat = match (plots, &grid_axes, total) {
-        (true, Some(axes), Some(n)) if n <= MAX_PLOTTED_POSES => Grid2::new(model, &lines, axes),
-        _ => None,
-    };
-    // The straight-line model, for the plots: on the CPU, moment arms about the swept
-    // coordinate alone.
-    let mut straight = match plotting && opts.straight {
-        true => {
-            let straight_lines = lines.iter().map(Line::straight).collect();
-            Some(Evaluator::new(model, straight_lines, DeviceChoice::Cpu, opts.chunk_poses, &swept[..1])?)
-        }
-        false => None,
-    };
+    let mut drawn =
+        Plots::new(model, &lines, &swept, grid_axes.as_deref(), total.unwrap_or(usize::MAX), plots, opts.straight)?;
     let mut check = Check::new(opts.check);
     let setup_seconds = t_setup.elapsed().as_secs_f64();
 
@@ -335,13 +321,7 @@ pub fn run(
             r.write(&chunk)?;
         }
         check.offer(&chunk);
-        if let Some(h) = heat.as_mut() {
-            h.push(&chunk);
-        }
-        if let Some(c) = curves.as_mut() {
-            let straight = straight.as_mut().map(|s| s.evaluate(chunk.poses, chunk.batch.n_poses)).transpose()?;
-            c.push(chunk.poses, &chunk.batch, straight.as_ref());
-        }
+        drawn.push(&chunk)?;
         done += chunk.batch.n_poses;
         events(Event::Progress { done, total });
         Ok(())
@@ -362,7 +342,7 @@ pub fn run(
     let t_plot = Instant::now();
     let (plot_files, plots) = match &opts.shard {
         Some(_) => (Vec::new(), "no plots in a shard: musclewrap merge draws the whole's".to_string()),
-        None => draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), opts.plots, out),
+        None => drawn.draw(model, &lines, opts.plots, out),
     };
     let plot_seconds = t_plot.elapsed().as_secs_f64();
 

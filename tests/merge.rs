@@ -234,6 +234,68 @@ fn a_merge_missing_doubled_or_foreign_shard_is_refused() {
     // The three merge when all are there.
     run(&["merge", "--quiet", "--out", path(&merged), path(&s[0]), path(&s[1]), path(&s[2])], true);
     assert!(merged.join("summary.json").exists());
+    // Shards whose files do not join, or whose summary was edited by hand, are refused before
+    // anything is written: the earlier merge stays as it was.
+    let before = std::fs::read(merged.join("lengths.npy")).unwrap();
+    let edited = |name: &str, edit: &dyn Fn(&Path)| {
+        let copy = dir.join(name);
+        std::fs::create_dir_all(&copy).unwrap();
+        for e in std::fs::read_dir(&s[1]).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), copy.join(e.file_name())).unwrap();
+        }
+        edit(&copy);
+        copy
+    };
+    let json = |d: &Path, edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        edit(&mut v);
+        std::fs::write(d.join("summary.json"), serde_json::to_string(&v).unwrap()).unwrap();
+    };
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (
+            edited("rows", &|d| {
+                let mut w = musclewrap::output::npy::NpyWriter::create::<u8>(&d.join("status.npy"), &[79]).unwrap();
+                w.write(&[0u8; 5 * 79], 5).unwrap();
+                w.finish().unwrap().commit().unwrap();
+            }),
+            "status.npy is |u1 of shape [5, 79]",
+        ),
+        (
+            edited("cut-csv", &|d| {
+                let t = std::fs::read(d.join("results.csv")).unwrap();
+                std::fs::write(d.join("results.csv"), &t[..t.len() - 10]).unwrap();
+            }),
+            "and a cut one",
+        ),
+        (edited("count-0", &|d| json(d, &|v| v["shard"]["count"] = 0.into())), "shards count from 0"),
+        (edited("axis", &|d| json(d, &|v| v["shard"]["grid"][0]["count"] = 13.into())), "grid axes of Some(13) poses"),
+        (
+            edited("files", &|d| json(d, &|v| v["files"].as_array_mut().unwrap().retain(|f| f != "poses.npy"))),
+            "\"results.csv\"], but ",
+        ),
+        (
+            edited("lines", &|d| {
+                let t = std::fs::read_to_string(d.join("lines.csv")).unwrap();
+                std::fs::write(d.join("lines.csv"), t.replace("deltoid", "deltoideus")).unwrap();
+            }),
+            "lines.csv is not the model's",
+        ),
+    ];
+    for (bad, why) in &cases {
+        let out = run(&["merge", "--out", path(&merged), path(&s[0]), path(bad), path(&s[2])], false);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(why), "{}: expected {why:?} in: {err}", bad.display());
+        assert!(err.contains(path(bad)) || why.contains("count"), "{}: the error names it: {err}", bad.display());
+        assert_eq!(
+            std::fs::read(merged.join("lengths.npy")).unwrap(),
+            before,
+            "{}: the earlier merge was touched",
+            bad.display()
+        );
+        assert!(merged.join("summary.json").exists());
+    }
     for (bad, why) in [("3/3", "from 0/3 to 2/3"), ("1/0", "N is 0"), ("x", "expected I/N")] {
         let out = run(&["sweep", "garner_elbow", "--shard", bad, "--out", path(&dir.join("bad"))], false);
         let err = String::from_utf8_lossy(&out.stderr);
@@ -290,7 +352,7 @@ fn the_slurm_example_s_steps_run_by_hand_merge_into_the_single_run() {
         .unwrap();
     assert!(out.status.success(), "merge: {}", String::from_utf8_lossy(&out.stderr));
     same_outputs(&single, &run_dir.join("merged"));
-    // A task run again alone (`SHARDS=3 sbatch --array=1 ...`: an array of one) rewrites its
+    // A task run again alone (`MUSCLEWRAP_SHARDS=3 sbatch --array=1 ...`: an array of one) rewrites its
     // shard as it was, and the merge again gives the single run.
     let lengths = std::fs::read(run_dir.join("shard-1/lengths.npy")).unwrap();
     let out = Command::new("bash")
@@ -298,7 +360,7 @@ fn the_slurm_example_s_steps_run_by_hand_merge_into_the_single_run() {
         .arg(&run_dir)
         .args(SLURM_GRID)
         .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
-        .env("SHARDS", "3")
+        .env("MUSCLEWRAP_SHARDS", "3")
         .env("SLURM_ARRAY_TASK_ID", "1")
         .env("SLURM_ARRAY_TASK_MIN", "1")
         .env("SLURM_ARRAY_TASK_MAX", "1")
@@ -315,7 +377,7 @@ fn the_slurm_example_s_steps_run_by_hand_merge_into_the_single_run() {
         .unwrap();
     assert!(out.status.success(), "merge again: {}", String::from_utf8_lossy(&out.stderr));
     same_outputs(&single, &run_dir.join("merged"));
-    // An array that does not start at 0, without SHARDS, is refused before anything runs.
+    // An array that does not start at 0, without MUSCLEWRAP_SHARDS, is refused before anything runs.
     let out = Command::new("bash")
         .arg(example("sweep.sbatch"))
         .arg(dir.join("bad"))

@@ -23,16 +23,21 @@ shift 2
 case $n in
     '' | *[!0-9]* | 0) echo "N must be a whole number of shards, at least 1, not \"$n\"" >&2; exit 2 ;;
 esac
+if compgen -G "$run_dir/shard-*/" >/dev/null || [ -e "$run_dir/merged" ]; then
+    echo "$run_dir holds an earlier run's shards or merge: remove them, or give another RUN_DIR" >&2
+    exit 2
+fi
 mkdir -p "$run_dir/logs"
-# Every task knows the count, however its array is written (sbatch passes the environment on).
-export SHARDS=$n
+# The environment goes with the jobs (MUSCLEWRAP among it, whatever the site's default export),
+# and every task knows the count.
+export_env="ALL,MUSCLEWRAP_SHARDS=$n"
 # shellcheck disable=SC2086 # SBATCH_OPTIONS is word-split on purpose
-array=$(sbatch --parsable ${SBATCH_OPTIONS:-} --array="0-$((n - 1))" --chdir="$PWD" \
+array=$(sbatch --parsable ${SBATCH_OPTIONS:-} --export="$export_env" --array="0-$((n - 1))" --chdir="$PWD" \
     --output="$run_dir/logs/shard-%a.log" "$here/sweep.sbatch" "$run_dir" "$@")
 array=${array%%;*}
 echo "shards: job array $array ($n tasks) into $run_dir/shard-*"
 # shellcheck disable=SC2086
-merge=(sbatch --parsable ${SBATCH_OPTIONS:-} --dependency="afterok:$array" --kill-on-invalid-dep=yes
+merge=(sbatch --parsable ${SBATCH_OPTIONS:-} --export="$export_env" --dependency="afterok:$array" --kill-on-invalid-dep=yes
     --chdir="$PWD" --output="$run_dir/logs/merge.log" "$here/merge.sbatch" "$run_dir")
 if [ "${WAIT:-0}" = 1 ]; then
     echo "merge: waiting for it (WAIT=1)"

@@ -6,8 +6,8 @@
 # Task I of an array of N tasks (--array=0-(N-1)) runs
 #   musclewrap sweep MODEL [sweep options...] --shard I/N --out RUN_DIR/shard-I
 # and `musclewrap merge RUN_DIR/shard-* --out RUN_DIR/merged` (merge.sbatch) joins them once all
-# have finished. submit.sh submits both. N is $SHARDS where it is set (submit.sh sets it), else
-# the array's size. The musclewrap binary is $MUSCLEWRAP, else the one on PATH; the sweep uses
+# have finished. submit.sh submits both. N is $MUSCLEWRAP_SHARDS where it is set (submit.sh
+# sets it), else the array's size. The musclewrap binary is $MUSCLEWRAP, else the one on PATH; the sweep uses
 # the task's --cpus-per-task threads.
 #SBATCH --job-name=musclewrap-shard
 #SBATCH --cpus-per-task=2
@@ -21,12 +21,13 @@ fi
 run_dir=$1
 shift
 : "${SLURM_ARRAY_TASK_ID:?not a task of a job array: submit with sbatch --array=0-(N-1)}"
-if [ -n "${SHARDS:-}" ]; then
-    # The count given (submit.sh gives it; so does a task run again alone: SHARDS=8 sbatch --array=3 ...).
-    count=$SHARDS
+if [ -n "${MUSCLEWRAP_SHARDS:-}" ]; then
+    # The count given (submit.sh gives it; so does a task run again alone:
+    # MUSCLEWRAP_SHARDS=8 sbatch --array=3 ...).
+    count=$MUSCLEWRAP_SHARDS
 else
     if [ "${SLURM_ARRAY_TASK_MIN:-0}" != 0 ] || [ "${SLURM_ARRAY_TASK_STEP:-1}" != 1 ]; then
-        echo "the array must be 0-(N-1) in steps of 1, not min ${SLURM_ARRAY_TASK_MIN:-0} step ${SLURM_ARRAY_TASK_STEP:-1} (or give SHARDS=N)" >&2
+        echo "the array must be 0-(N-1) in steps of 1, not min ${SLURM_ARRAY_TASK_MIN:-0} step ${SLURM_ARRAY_TASK_STEP:-1} (or give MUSCLEWRAP_SHARDS=N)" >&2
         exit 2
     fi
     count=$((SLURM_ARRAY_TASK_MAX + 1))

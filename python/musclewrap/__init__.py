@@ -91,6 +91,8 @@ class Evaluation:
             coordinate's range (each also given as a UserWarning).
         degrees: whether the angles of ``poses`` are in degrees (else radians), as the call
             gave them.
+        model_fingerprint: the model's ``Model.fingerprint`` (``concatenate`` joins the
+            evaluations of one model only).
     """
 
     __slots__ = (
@@ -109,6 +111,7 @@ class Evaluation:
         "gpu_fallbacks",
         "notes",
         "degrees",
+        "model_fingerprint",
     )
 
     def __init__(self, raw: Dict[str, Any], model: "Model", moments: Sequence[int], degrees: bool):
@@ -128,6 +131,7 @@ class Evaluation:
         self.gpu_fallbacks: int = raw["gpu_fallbacks"]
         self.notes: List[str] = list(raw["notes"]) + list(raw["warnings"])
         self.degrees: bool = degrees
+        self.model_fingerprint: str = model.fingerprint
 
     def __len__(self) -> int:
         return int(self.lengths.shape[0])
@@ -143,9 +147,11 @@ class Evaluation:
 def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
     """One Evaluation of the poses of ``evaluations``, one after another: what one ``evaluate``
     of all their poses returns (a pose's answer does not depend on the poses around it), for
-    the chunks a Dask, Ray or multiprocessing map hands back in order.
+    the chunks a Dask, Ray or multiprocessing map hands back in order. Its ``notes`` are each
+    chunk's, once each (a range warning counts that chunk's poses).
 
-    Raises ValueError for an empty sequence, or evaluations that cannot be one: other lines,
+    Raises ValueError for an empty sequence, or evaluations that cannot be one: of another
+    model (``Model.fingerprint``), other lines,
     coordinates or moment-arm coordinates, angles in degrees in one and radians in another, the
     rhythm in one and not another, or lines run on other devices (float32 in one, float64 in
     another), naming the first that differs.
@@ -158,7 +164,7 @@ def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
             raise TypeError(f"concatenate: evaluations[{k}] is a {type(e).__name__}, not a musclewrap.Evaluation")
     first = evaluations[0]
     for k, e in enumerate(evaluations[1:], start=1):
-        for what in ("lines", "coordinates", "moment_arm_coordinates", "degrees", "on_gpu"):
+        for what in ("model_fingerprint", "lines", "coordinates", "moment_arm_coordinates", "degrees", "on_gpu", "gpu_kernel"):
             if getattr(e, what) != getattr(first, what):
                 raise ValueError(
                     f"concatenate: evaluations[{k}].{what} is {getattr(e, what)!r}, evaluations[0]'s "
@@ -170,7 +176,7 @@ def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
     for name in ("lengths", "status", "flags", "moment_arms", "poses"):
         setattr(joined, name, np.concatenate([getattr(e, name) for e in evaluations]))
     joined.rhythm = None if first.rhythm is None else np.concatenate([e.rhythm for e in evaluations])
-    for name in ("moment_arm_coordinates", "coordinates", "lines", "on_gpu", "gpu_kernel", "degrees"):
+    for name in ("moment_arm_coordinates", "coordinates", "lines", "on_gpu", "gpu_kernel", "degrees", "model_fingerprint"):
         setattr(joined, name, getattr(first, name))
     adapters = [e.adapter for e in evaluations if e.adapter is not None]
     joined.adapter = "; ".join(dict.fromkeys(adapters)) if adapters else None
@@ -229,6 +235,12 @@ class Model:
     def source(self) -> str:
         """Where it came from: the embedded name or the file as given."""
         return self._inner.source
+
+    @property
+    def fingerprint(self) -> str:
+        """A fingerprint of the model as musclewrap read it (every number of it): two models
+        with one fingerprint give the same answers. ``sweep --shard`` records it for ``merge``."""
+        return self._inner.fingerprint
 
     @property
     def units(self) -> str:

@@ -81,6 +81,8 @@ struct PyModel {
     skip_unsupported: bool,
     /// What the OpenSim reader noted, and where OpenSim's own answer differs by design.
     notes: Vec<String>,
+    /// [`RustModel::fingerprint`], once.
+    fingerprint: String,
 }
 
 /// What [`PyModel::_rebuild`] takes: the kind, the source, a file's text, `skip_unsupported`.
@@ -112,7 +114,8 @@ impl PyModel {
                 (model, import.notes.iter().cloned().chain(differences).collect())
             }
         };
-        Ok(PyModel { model: Arc::new(model), kind, source, text, skip_unsupported, notes })
+        let fingerprint = model.fingerprint();
+        Ok(PyModel { model: Arc::new(model), kind, source, text, skip_unsupported, notes, fingerprint })
     }
 }
 
@@ -323,6 +326,11 @@ impl PyModel {
     #[getter]
     fn source(&self) -> String {
         self.source.clone()
+    }
+
+    #[getter]
+    fn fingerprint(&self) -> String {
+        self.fingerprint.clone()
     }
 
     #[getter]

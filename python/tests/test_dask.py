@@ -4,6 +4,7 @@ poses; examples/dask/sweep_dask.py run as a user runs it; what ``concatenate`` r
 
 import importlib.util
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -84,7 +85,7 @@ def test_the_example_runs_as_a_script():
     assert "42 poses x 79 lines in 3 chunks" in done.stdout, done.stdout
 
 
-def test_concatenate_joins_chunks_of_one_evaluation_only():
+def test_concatenate_joins_chunks_of_one_evaluation_only(tmp_path):
     model = musclewrap.Model.load("garner_elbow")
     a = model.evaluate({"elbow_flexion": [10.0, 20.0]}, moment_arms="swept", device="cpu")
     b = model.evaluate({"elbow_flexion": [30.0]}, moment_arms="swept", device="cpu")
@@ -100,8 +101,18 @@ def test_concatenate_joins_chunks_of_one_evaluation_only():
     with pytest.raises(ValueError, match=r"evaluations\[1\]\.degrees"):
         musclewrap.concatenate([a, radians])
     other = musclewrap.Model.load("k2_shoulder").evaluate({"th_elevation": [30.0]}, device="cpu")
-    with pytest.raises(ValueError, match=r"evaluations\[1\]\.lines"):
+    with pytest.raises(ValueError, match=r"evaluations\[1\]\.model_fingerprint"):
         musclewrap.concatenate([no_arms, other])
+    # The same lines and coordinates, another model: refused by its fingerprint.
+    text = (ROOT / "tests" / "data" / "arm.toml").read_text()
+    moved = tmp_path / "arm.toml"
+    moved.write_text(re.sub(r"radius = (-?[0-9.]+)", lambda m: f"radius = {float(m.group(1)) * 1.01!r}", text, count=1))
+    arm, arm2 = musclewrap.Model.load(ROOT / "tests" / "data" / "arm.toml"), musclewrap.Model.load(moved)
+    assert arm.fingerprint != arm2.fingerprint and arm.lines == arm2.lines
+    name = arm.coordinate_names[-1]
+    x, y = arm.evaluate({name: [10.0]}, device="cpu"), arm2.evaluate({name: [20.0]}, device="cpu")
+    with pytest.raises(ValueError, match=r"evaluations\[1\]\.model_fingerprint"):
+        musclewrap.concatenate([x, y])
     with pytest.raises(ValueError, match="no evaluations"):
         musclewrap.concatenate([])
     with pytest.raises(TypeError, match=r"evaluations\[1\] is a dict"):

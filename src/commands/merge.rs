@@ -6,7 +6,6 @@ use super::load_model;
 use crate::error::Result;
 use crate::merge::{read_shards, MergeOptions};
 use crate::model::osim;
-use crate::output::files::check_writable;
 
 /// Arguments of `musclewrap merge`.
 #[derive(clap::Args)]
@@ -36,7 +35,6 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let first = &shards[0].record;
     let name = args.model.clone().unwrap_or_else(|| first.model.argument.clone());
     let (model, model_source) = load_model(&name, osim::Options { skip_unsupported: first.model.skip_unsupported })?;
-    check_writable(&args.out)?;
     if !args.quiet {
         eprintln!(
             "musclewrap: merging {} shards of {} poses ({} {}) into {}",

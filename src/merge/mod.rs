@@ -18,17 +18,16 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-pub use shards::{read_shards, ShardDir};
+pub use shards::{check_against, read_shards, Checked, ShardDir};
 
 use crate::error::{Error, Result};
-use crate::evaluate::{DeviceChoice, Evaluator, RhythmStats};
+use crate::evaluate::RhythmStats;
 use crate::kinematics::{complete_pose, PoseRule};
-use crate::model::{Line, Model};
+use crate::model::Model;
 use crate::output::check::{model_scale, Check, CheckStats};
-use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial, Partial};
-use crate::output::heatmap::{draw_plots, Grid2};
+use crate::output::files::{commit_all, remove_previous_run, write_atomic, write_partial, Partial, SWEEP_ARRAYS};
 use crate::output::npy::concatenate;
-use crate::output::plot::{Curves, MAX_PLOTTED_POSES};
+use crate::output::plots::Plots;
 use crate::output::summary::{Seconds, SweepSummary};
 
 /// How to merge.
@@ -59,46 +58,6 @@ pub struct MergeReport {
     pub summary: Value,
 }
 
-/// The arrays a sweep may write, in the order its summary lists them.
-const ARRAYS: [&str; 7] =
-    ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy", "rhythm.npy", "joint_moment_arms.npy"];
-
-/// Whether `a` and `b` are one folder.
-fn same_dir(a: &Path, b: &Path) -> bool {
-    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
-}
-
-/// Checks what the shards wrote against the first's list and against `model`.
-fn check_files(model: &Model, shards: &[ShardDir], out: &Path) -> Result<Vec<String>> {
-    let first = &shards[0];
-    let r = &first.record;
-    if model.fingerprint() != r.model.fingerprint {
-        return Err(first.error(format!(
-            "the model {} as loaded now is not the one the shards ran (fingerprint {} against {}): has its file changed since?",
-            r.model.argument,
-            model.fingerprint(),
-            r.model.fingerprint
-        )));
-    }
-    let n = model.coordinates.len();
-    if r.swept.iter().chain(r.grid.iter().flatten().map(|a| &a.coordinate)).any(|&c| c >= n) {
-        return Err(first.error(format!("summary.json names a coordinate beyond the model's {n}")));
-    }
-    let names = first.files();
-    for s in shards {
-        if same_dir(&s.dir, out) {
-            return Err(s.error("is also the --out folder: a merge writes into a folder of its own"));
-        }
-        if s.files() != names {
-            return Err(s.error(format!("wrote {:?}, but {} wrote {names:?}", s.files(), first.dir.display())));
-        }
-        if let Some(missing) = names.iter().find(|f| !s.dir.join(f).is_file()) {
-            return Err(s.error(format!("{missing} is listed in its summary.json but is not there")));
-        }
-    }
-    Ok(names)
-}
-
 /// The shards' results.csv one after another, the header once.
 fn join_csv(shards: &[ShardDir], out: &Path) -> Result<Partial> {
     use std::io::{BufRead, Write};
@@ -127,36 +86,22 @@ fn join_csv(shards: &[ShardDir], out: &Path) -> Result<Partial> {
     Ok(target)
 }
 
-/// The shards' lines.csv, which must be one file.
-fn lines_csv(shards: &[ShardDir], out: &Path) -> Result<Partial> {
-    let read = |s: &ShardDir| {
-        let path = s.dir.join("lines.csv");
-        std::fs::read(&path).map_err(|source| Error::Io { path: path.display().to_string(), source })
-    };
-    let first = read(&shards[0])?;
-    for s in &shards[1..] {
-        if read(s)? != first {
-            return Err(s.error("lines.csv differs from the first shard's"));
-        }
-    }
-    write_partial(&out.join("lines.csv"), &first)
-}
-
 /// Joins `shards` (as [`read_shards`] returns them) of a sweep of `model` into `opts.out_dir`.
+/// Every file is checked to join before anything is written or removed: a refused merge leaves
+/// the folder as it was.
 pub fn run(model: &Model, shards: &[ShardDir], opts: &MergeOptions) -> Result<MergeReport> {
     let t_join = Instant::now();
     let out = &opts.out_dir;
+    let checked = check_against(model, shards, out)?;
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.display().to_string(), source })?;
-    let names = check_files(model, shards, out)?;
     remove_previous_run(out)?;
-    let first = &shards[0];
-    let record = &first.record;
-    let mut staged = vec![lines_csv(shards, out)?];
-    for name in ARRAYS.iter().filter(|a| names.iter().any(|n| n == *a)) {
+    let record = &shards[0].record;
+    let mut staged = vec![write_partial(&out.join("lines.csv"), checked.lines_csv.as_bytes())?];
+    for name in SWEEP_ARRAYS.iter().filter(|a| checked.files.iter().any(|n| n == *a)) {
         let parts: Vec<PathBuf> = shards.iter().map(|s| s.dir.join(name)).collect();
         staged.push(concatenate(&parts, &out.join(name))?);
     }
-    if names.iter().any(|n| n == "results.csv") {
+    if checked.files.iter().any(|n| n == "results.csv") {
         staged.push(join_csv(shards, &out.join("results.csv"))?);
     }
     let join_seconds = t_join.elapsed().as_secs_f64();
@@ -165,36 +110,17 @@ pub fn run(model: &Model, shards: &[ShardDir], opts: &MergeOptions) -> Result<Me
     let t_check = Instant::now();
     let (lines, swept, total) = (model.lines(), &record.swept, record.total_poses);
     let settings = &record.settings;
-    let plotting = settings.plots && total <= MAX_PLOTTED_POSES && record.grid.is_some();
-    let mut curves = (plotting && swept.len() == 1).then(|| Curves::new(model, swept[0], settings.straight));
-    let mut heat = match (plotting, &record.grid) {
-        (true, Some(axes)) => Grid2::new(model, &lines, axes),
-        _ => None,
-    };
-    let mut straight = match curves.is_some() && settings.straight {
-        true => {
-            let straight_lines = lines.iter().map(Line::straight).collect();
-            Some(Evaluator::new(model, straight_lines, DeviceChoice::Cpu, opts.chunk_poses, &swept[..1])?)
-        }
-        false => None,
-    };
+    let mut plots = Plots::new(model, &lines, swept, record.grid.as_deref(), total, settings.plots, settings.straight)?;
     let mut check = Check::new(opts.check.unwrap_or(settings.check));
     let staged_path = |name: &str| {
         let p = staged.iter().find(|p| p.path().file_name().is_some_and(|f| f == name));
-        p.expect("every sweep writes the five arrays").partial().to_path_buf()
+        p.map(|p| p.partial().to_path_buf()).unwrap_or_default()
     };
     let paths = ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy"].map(staged_path);
     let paths = [0, 1, 2, 3, 4].map(|k| paths[k].as_path());
     replay::replay(model, paths, total, lines.len(), swept.len(), opts.chunk_poses, |chunk| {
         check.offer(&chunk);
-        if let Some(h) = heat.as_mut() {
-            h.push(&chunk);
-        }
-        if let Some(c) = curves.as_mut() {
-            let straight = straight.as_mut().map(|s| s.evaluate(chunk.poses, chunk.batch.n_poses)).transpose()?;
-            c.push(chunk.poses, &chunk.batch, straight.as_ref());
-        }
-        Ok(())
+        plots.push(&chunk)
     })?;
     if model.constrains_poses() {
         let rule = PoseRule::new(model, swept);
@@ -206,21 +132,13 @@ pub fn run(model: &Model, shards: &[ShardDir], opts: &MergeOptions) -> Result<Me
     let check = check.finish(model, &lines, swept, scale);
     let check_seconds = t_check.elapsed().as_secs_f64();
     let t_plot = Instant::now();
-    let (plot_files, plots) = draw_plots(model, &lines, curves.as_ref(), heat.as_ref(), settings.plots, out);
+    let (plot_files, plots) = plots.draw(model, &lines, settings.plots, out);
     let plot_seconds = t_plot.elapsed().as_secs_f64();
     staged.extend(plot_files);
     let mut files = commit_all(staged)?;
 
-    let summary = merged_summary(
-        model,
-        shards,
-        &lines,
-        &check,
-        scale,
-        &plots,
-        &files,
-        [join_seconds, check_seconds, plot_seconds],
-    );
+    let seconds = [join_seconds, check_seconds, plot_seconds];
+    let summary = merged_summary(model, shards, &checked.on_gpu, &check, scale, &plots, &files, seconds);
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("a JSON value serialises");
     write_atomic(&summary_path, text.as_bytes())?;
@@ -234,7 +152,7 @@ pub fn run(model: &Model, shards: &[ShardDir], opts: &MergeOptions) -> Result<Me
 fn merged_summary(
     model: &Model,
     shards: &[ShardDir],
-    lines: &[Line],
+    on_gpu: &[bool],
     check: &CheckStats,
     scale: f64,
     plots: &str,
@@ -250,14 +168,12 @@ fn merged_summary(
         }
     }
     let adapter = adapters.join("; ");
-    let on_gpu: Vec<bool> = first.summary["line_devices"]
-        .as_array()
-        .map_or_else(|| vec![false; lines.len()], |a| a.iter().map(|d| d == "gpu").collect());
+    let lines = model.lines();
     let rhythm = shards.iter().filter_map(|s| s.record.rhythm).reduce(|a, b| RhythmStats::join(&a, &b));
     let mut summary = SweepSummary {
         model,
         model_source: first.summary["model_source"].as_str().unwrap_or(&first.record.model.argument),
-        lines,
+        lines: &lines,
         swept: &first.record.swept,
         grid: first.record.grid.as_deref(),
         poses: first.record.total_poses,
@@ -268,7 +184,7 @@ fn merged_summary(
             _ => None,
         },
         gpu_fallbacks: shards.iter().map(|s| s.summary["gpu_fallbacks"].as_u64().unwrap_or(0) as usize).sum(),
-        on_gpu: &on_gpu,
+        on_gpu,
         seconds: Seconds {
             setup: sum("setup"),
             evaluate_and_write: sum("evaluate_and_write"),

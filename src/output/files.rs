@@ -80,18 +80,12 @@ pub fn commit_all(files: Vec<Partial>) -> Result<Vec<PathBuf>> {
     files.into_iter().map(Partial::commit).collect()
 }
 
-/// The fixed output names of a sweep.
-const OUTPUTS: [&str; 9] = [
-    "lengths.npy",
-    "status.npy",
-    "flags.npy",
-    "moment_arms.npy",
-    "poses.npy",
-    "rhythm.npy",
-    "joint_moment_arms.npy",
-    "lines.csv",
-    "results.csv",
-];
+/// The arrays a sweep may write, in the order its summary lists them.
+pub const SWEEP_ARRAYS: [&str; 7] =
+    ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy", "rhythm.npy", "joint_moment_arms.npy"];
+
+/// A sweep's tables.
+pub const SWEEP_TABLES: [&str; 2] = ["lines.csv", "results.csv"];
 
 /// Removes an earlier run's files from `out`: its `summary.json` first (so that an interrupted
 /// clean-up never leaves a summary over foreign files), then everything it listed, the fixed
@@ -112,7 +106,7 @@ pub fn remove_previous_run(out: &Path) -> Result<()> {
         .and_then(|v| v["files"].as_array().map(|a| a.iter().filter_map(|f| f.as_str().map(String::from)).collect()))
         .unwrap_or_default();
     rm(&summary_path)?;
-    for name in listed.iter().map(String::as_str).chain(OUTPUTS) {
+    for name in listed.iter().map(String::as_str).chain(SWEEP_ARRAYS).chain(SWEEP_TABLES) {
         // Only plain names inside the output folder.
         if !name.contains('/') && !name.contains('\\') && name != ".." {
             rm(&out.join(name))?;

@@ -9,7 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::files::Partial;
-use super::plot::{muscle_files, muscle_plots, Curves, MAX_PLOTTED_POSES};
+use super::plot::muscle_files;
 use crate::error::{Error, Result};
 use crate::evaluate::Chunk;
 use crate::model::{GridAxis, Line, Model};
@@ -197,35 +197,4 @@ pub fn muscle_heat_maps(model: &Model, g: &Grid2, out: &Path) -> Result<Vec<Part
         draw(SVGBackend::new(svg, (WIDTH, HEIGHT)).into_drawing_area(), g, m, name, units).map_err(|e| plot_err(&e))?;
         draw(BitMapBackend::new(png, (WIDTH, HEIGHT)).into_drawing_area(), g, m, name, units).map_err(|e| plot_err(&e))
     })
-}
-/// The plots of a 1-D sweep's `curves` or a 2-D grid's `heat` (none without them), and what
-/// the summary and the terminal say of them.
-pub fn draw_plots(
-    model: &Model,
-    lines: &[Line],
-    curves: Option<&Curves>,
-    heat: Option<&Grid2>,
-    plots: bool,
-    out: &Path,
-) -> (Vec<Partial>, String) {
-    let drawn = match (curves, heat) {
-        _ if !plots => return (Vec::new(), "no plots (--no-plots)".to_string()),
-        (Some(c), _) => muscle_plots(model, lines, c, out)
-            .map(|p| (p, "plots: per muscle, <muscle>.svg and .png: length and moment arm against the swept coordinate")),
-        (None, Some(g)) => muscle_heat_maps(model, g, out).map(|p| {
-            (p, "plots: per muscle, <muscle>.svg and .png: heat maps of length and of the moment arms over the two swept coordinates")
-        }),
-        (None, None) => {
-            return (
-                Vec::new(),
-                format!(
-                    "no plots: they are drawn for grid sweeps of one or two coordinates of at most {MAX_PLOTTED_POSES} poses (pose files and larger grids have none)"
-                ),
-            )
-        }
-    };
-    match drawn {
-        Ok((files, what)) => (files, what.to_string()),
-        Err(e) => (Vec::new(), format!("plots failed: {e}")),
-    }
 }

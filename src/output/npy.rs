@@ -168,18 +168,37 @@ fn element_size(descr: &str) -> Option<u64> {
     }
 }
 
+/// Reads the header of an .npy file that [`NpyWriter`] could have written (format 1.0, C
+/// order, float64, float32 or uint8) and checks that the file holds exactly the data it
+/// announces.
+pub fn check_npy(path: &Path) -> Result<NpyHeader> {
+    let h = read_header(path)?;
+    let name = path.display().to_string();
+    let size = element_size(&h.descr)
+        .ok_or_else(|| Error::invalid(name.clone(), &h.descr, "a dtype musclewrap does not write (<f8, <f4, |u1)"))?;
+    let data = h.shape.iter().try_fold(size, |n, &d| n.checked_mul(d as u64));
+    let len = std::fs::metadata(path).map_err(|source| Error::Io { path: name.clone(), source })?.len();
+    if data.and_then(|d| d.checked_add(h.data_start)) != Some(len) {
+        return Err(Error::invalid(
+            name,
+            format!("{len} bytes"),
+            format!("its header says shape {:?} of {} after {} bytes of header", h.shape, h.descr, h.data_start),
+        ));
+    }
+    Ok(h)
+}
+
 /// Writes `out` (under its temporary name, to be committed with a run's others) as the rows of
 /// `parts` one after another: the same dtype and row shape, each part's data bytes copied as
 /// they are, so that the result is the file one writer would have written for all the rows.
 pub fn concatenate(parts: &[std::path::PathBuf], out: &Path) -> Result<Partial> {
     let first =
         parts.first().ok_or_else(|| Error::invalid(out.display().to_string(), "no parts", "nothing to join"))?;
-    let head = read_header(first)?;
-    let size = element_size(&head.descr)
-        .ok_or_else(|| Error::invalid(first.display().to_string(), &head.descr, "a dtype musclewrap does not write"))?;
-    let mut rows = 0;
+    let head = check_npy(first)?;
+    let mut rows = 0usize;
+    let mut starts = Vec::new();
     for p in parts {
-        let h = read_header(p)?;
+        let h = check_npy(p)?;
         if h.descr != head.descr || h.shape[1..] != head.shape[1..] {
             return Err(Error::invalid(
                 p.display().to_string(),
@@ -192,26 +211,20 @@ pub fn concatenate(parts: &[std::path::PathBuf], out: &Path) -> Result<Partial> 
                 ),
             ));
         }
-        let per_row: u64 = h.shape[1..].iter().map(|&d| d as u64).product::<u64>() * size;
-        let len = std::fs::metadata(p).map_err(|source| Error::Io { path: p.display().to_string(), source })?.len();
-        if len != h.data_start + per_row * h.shape[0] as u64 {
-            return Err(Error::invalid(
-                p.display().to_string(),
-                format!("{len} bytes"),
-                format!("its header says {} rows of {per_row} bytes after a {}-byte header", h.shape[0], h.data_start),
-            ));
-        }
-        rows += h.shape[0];
+        rows = rows
+            .checked_add(h.shape[0])
+            .ok_or_else(|| Error::invalid(p.display().to_string(), h.shape[0], "too many rows"))?;
+        starts.push(h.data_start);
     }
     let target = Partial::new(out);
     let file = std::fs::File::create(target.partial()).map_err(|e| target.error(e))?;
     let mut file = std::io::BufWriter::new(file);
     let shape: Vec<usize> = [rows].iter().chain(&head.shape[1..]).copied().collect();
     file.write_all(&header(&head.descr, &shape)).map_err(|e| target.error(e))?;
-    for p in parts {
+    for (p, &start) in parts.iter().zip(&starts) {
         let io = |source| Error::Io { path: p.display().to_string(), source };
         let mut part = std::fs::File::open(p).map_err(io)?;
-        part.seek(SeekFrom::Start(read_header(p)?.data_start)).map_err(io)?;
+        part.seek(SeekFrom::Start(start)).map_err(io)?;
         std::io::copy(&mut part, &mut file).map_err(|e| target.error(e))?;
     }
     let file = file.into_inner().map_err(|e| target.error(e.into_error()))?;
@@ -246,8 +259,14 @@ mod tests {
         let e = concatenate(&[whole.clone(), f32], &dir.join("no.npy")).unwrap_err().to_string();
         assert!(e.contains("f32.npy") && e.contains("<f4") && e.contains("do not join"), "{e}");
         std::fs::write(dir.join("short.npy"), &std::fs::read(&whole).unwrap()[..140]).unwrap();
-        let e = concatenate(&[whole, dir.join("short.npy")], &dir.join("no.npy")).unwrap_err().to_string();
+        let e = concatenate(&[whole.clone(), dir.join("short.npy")], &dir.join("no.npy")).unwrap_err().to_string();
         assert!(e.contains("short.npy") && e.contains("140 bytes"), "{e}");
+        // A header announcing more than any file holds is refused, not overflowed.
+        let mut huge = header("<f8", &[1 << 61, 8]);
+        huge.extend_from_slice(&std::fs::read(&whole).unwrap()[128..]);
+        std::fs::write(dir.join("huge.npy"), &huge).unwrap();
+        let e = check_npy(&dir.join("huge.npy")).unwrap_err().to_string();
+        assert!(e.contains("huge.npy") && e.contains("2305843009213693952"), "{e}");
         assert!(!dir.join("no.npy").exists() && !dir.join("no.npy.partial").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }

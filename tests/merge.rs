@@ -96,17 +96,7 @@ fn same_outputs(a: &Path, b: &Path) -> usize {
 #[test]
 fn three_shards_of_a_2d_k2_grid_merge_into_the_single_run_byte_for_byte() {
     let dir = temp("k2-grid");
-    let args = [
-        "k2_shoulder",
-        "--grid",
-        "th_elevation=10:120:10",
-        "--grid",
-        "th_plane_of_elevation=0:90:15",
-        "--device",
-        "cpu",
-        "--check",
-        "200",
-    ];
+    let args = K2_GRID;
     let (single, merged) = single_and_merged(&dir, &args, 3);
     let compared = same_outputs(&single, &merged);
     // lines.csv, results.csv, six arrays and two heat maps a muscle.
@@ -304,7 +294,8 @@ fn a_merge_missing_doubled_or_foreign_shard_is_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-const SLURM_GRID: [&str; 9] = [
+/// A 2-D K2 grid of 84 poses (the rhythm, the ellipsoid's iterative solves, heat maps).
+const K2_GRID: [&str; 9] = [
     "k2_shoulder",
     "--grid",
     "th_elevation=10:120:10",
@@ -320,6 +311,17 @@ fn example(script: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/slurm").join(script)
 }
 
+/// examples/slurm's job script `script` run with `args` as Slurm runs it, its variables `env`
+/// set, on this build's binary.
+fn job(script: &str, args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut command = Command::new("bash");
+    command.arg(example(script)).args(args).env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"));
+    for (k, v) in env {
+        command.env(k, v);
+    }
+    command.output().unwrap()
+}
+
 /// examples/slurm's two job scripts run by hand as a job array of three tasks and the merge
 /// after it would run them (Slurm's array variables set): the merged folder is the single
 /// run's. This runs wherever bash does; the next test runs them on Slurm itself.
@@ -327,66 +329,43 @@ fn example(script: &str) -> PathBuf {
 fn the_slurm_example_s_steps_run_by_hand_merge_into_the_single_run() {
     let dir = temp("slurm-by-hand");
     let single = dir.join("single");
-    run(&[&["sweep", "--quiet", "--out", path(&single)], &SLURM_GRID[..]].concat(), true);
+    run(&[&["sweep", "--quiet", "--out", path(&single)], &K2_GRID[..]].concat(), true);
     let run_dir = dir.join("run");
-    for task in 0..3 {
-        let out = Command::new("bash")
-            .arg(example("sweep.sbatch"))
-            .arg(&run_dir)
-            .args(SLURM_GRID)
-            .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
-            .env("SLURM_ARRAY_TASK_ID", task.to_string())
-            .env("SLURM_ARRAY_TASK_MIN", "0")
-            .env("SLURM_ARRAY_TASK_MAX", "2")
-            .env("SLURM_ARRAY_TASK_COUNT", "3")
-            .env("SLURM_CPUS_PER_TASK", "1")
-            .output()
-            .unwrap();
+    let sweep_args: Vec<&str> = [&[path(&run_dir)], &K2_GRID[..]].concat();
+    for task in ["0", "1", "2"] {
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", task),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ("SLURM_CPUS_PER_TASK", "1"),
+        ];
+        let out = job("sweep.sbatch", &sweep_args, &env);
         assert!(out.status.success(), "task {task}: {}", String::from_utf8_lossy(&out.stderr));
     }
-    let out = Command::new("bash")
-        .arg(example("merge.sbatch"))
-        .arg(&run_dir)
-        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
-        .output()
-        .unwrap();
+    let merge = || job("merge.sbatch", &[path(&run_dir)], &[]);
+    let out = merge();
     assert!(out.status.success(), "merge: {}", String::from_utf8_lossy(&out.stderr));
     same_outputs(&single, &run_dir.join("merged"));
-    // A task run again alone (`MUSCLEWRAP_SHARDS=3 sbatch --array=1 ...`: an array of one) rewrites its
-    // shard as it was, and the merge again gives the single run.
+    // A task run again alone (`MUSCLEWRAP_SHARDS=3 sbatch --array=1 ...`: an array of one)
+    // rewrites its shard as it was, and the merge again gives the single run.
     let lengths = std::fs::read(run_dir.join("shard-1/lengths.npy")).unwrap();
-    let out = Command::new("bash")
-        .arg(example("sweep.sbatch"))
-        .arg(&run_dir)
-        .args(SLURM_GRID)
-        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
-        .env("MUSCLEWRAP_SHARDS", "3")
-        .env("SLURM_ARRAY_TASK_ID", "1")
-        .env("SLURM_ARRAY_TASK_MIN", "1")
-        .env("SLURM_ARRAY_TASK_MAX", "1")
-        .env("SLURM_ARRAY_TASK_COUNT", "1")
-        .output()
-        .unwrap();
+    let env = [
+        ("MUSCLEWRAP_SHARDS", "3"),
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_MAX", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+    ];
+    let out = job("sweep.sbatch", &sweep_args, &env);
     assert!(out.status.success(), "task 1 again: {}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read(run_dir.join("shard-1/lengths.npy")).unwrap(), lengths);
-    let out = Command::new("bash")
-        .arg(example("merge.sbatch"))
-        .arg(&run_dir)
-        .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
-        .output()
-        .unwrap();
+    let out = merge();
     assert!(out.status.success(), "merge again: {}", String::from_utf8_lossy(&out.stderr));
     same_outputs(&single, &run_dir.join("merged"));
     // An array that does not start at 0, without MUSCLEWRAP_SHARDS, is refused before anything runs.
-    let out = Command::new("bash")
-        .arg(example("sweep.sbatch"))
-        .arg(dir.join("bad"))
-        .args(SLURM_GRID)
-        .env("SLURM_ARRAY_TASK_ID", "1")
-        .env("SLURM_ARRAY_TASK_MIN", "1")
-        .env("SLURM_ARRAY_TASK_MAX", "3")
-        .output()
-        .unwrap();
+    let env = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_MAX", "3")];
+    let out = job("sweep.sbatch", &[&[path(&dir.join("bad"))], &K2_GRID[..]].concat(), &env);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("0-(N-1)"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -413,7 +392,7 @@ fn the_slurm_example_runs_on_slurm() {
     }
     let dir = temp("slurm");
     let single = dir.join("single");
-    run(&[&["sweep", "--quiet", "--out", path(&single)], &SLURM_GRID[..]].concat(), true);
+    run(&[&["sweep", "--quiet", "--out", path(&single)], &K2_GRID[..]].concat(), true);
     let run_dir = dir.join("run");
     let out = Command::new("timeout")
         .arg("300")
@@ -421,7 +400,7 @@ fn the_slurm_example_runs_on_slurm() {
         .arg(example("submit.sh"))
         .arg("3")
         .arg(&run_dir)
-        .args(SLURM_GRID)
+        .args(K2_GRID)
         .env("MUSCLEWRAP", env!("CARGO_BIN_EXE_musclewrap"))
         .env("WAIT", "1")
         .output()

@@ -40,7 +40,10 @@ def sweep_on_dask(client, model: musclewrap.Model, poses: pd.DataFrame, chunks: 
     in order."""
     bounds = np.linspace(0, len(poses), chunks + 1).astype(int)
     parts: Sequence[pd.DataFrame] = [poses.iloc[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-    shipped = client.scatter(model, broadcast=True)
+    # Sent once to every worker; a key of its own (hash=False), since scattering the same
+    # model again under its hashed key while an earlier call's future is being released makes
+    # Dask lose it ("lost dependencies").
+    shipped = client.scatter(model, broadcast=True, hash=False)
     futures = client.map(evaluate_chunk, parts, model=shipped)
     return musclewrap.concatenate(client.gather(futures))
 

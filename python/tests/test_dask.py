@@ -50,6 +50,11 @@ def test_chunks_mapped_over_a_local_cluster_equal_one_evaluate(client):
     mapped = example.sweep_on_dask(client, model, poses, chunks=7)
     for name in FIELDS:
         np.testing.assert_array_equal(getattr(mapped, name), getattr(whole, name), err_msg=name)
+    # Again on the same cluster, as a user's later sweeps (the model scattered anew each time:
+    # under one hashed key, Dask lost it on the second call of a loop).
+    for chunks in (3, 5, 8):
+        again = example.sweep_on_dask(client, model, poses, chunks=chunks)
+        np.testing.assert_array_equal(again.lengths, whole.lengths)
     assert mapped.moment_arm_coordinates == whole.moment_arm_coordinates == ("th_elevation", "th_plane_of_elevation")
     assert len(mapped) == len(poses) == 156
     # The chunks ran in the workers' processes, not this one.

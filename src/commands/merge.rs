@@ -36,12 +36,14 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let name = args.model.clone().unwrap_or_else(|| first.model.argument.clone());
     let (model, model_source) = load_model(&name, osim::Options { skip_unsupported: first.model.skip_unsupported })?;
     if !args.quiet {
+        let source = match first.source.kind.as_str() {
+            "grid" => "a grid".to_string(),
+            kind => format!("{kind} {}", first.source.name),
+        };
         eprintln!(
-            "musclewrap: merging {} shards of {} poses ({} {}) into {}",
+            "musclewrap: merging {} shards of {} poses ({source}) into {}",
             shards.len(),
             first.total_poses,
-            first.source.kind,
-            first.source.name,
             args.out.display()
         );
     }

@@ -247,20 +247,17 @@ pub fn run(
     let (mut source, swept, grid_axes, mut notes) = open_poses(model, input)?;
     notes.extend(replaced_values(model, &swept));
     let lines = model.lines();
-    // The whole source's poses (a pose file's counted as it was read through above).
-    let whole = source.len_hint().or(file_poses);
-    let (write_results, results_note) = results_csv_wanted(opts.results_csv, whole.map(|n| n * lines.len()));
+    // The whole source's poses: a grid's count, a pose file's as it was read through above.
+    let whole = source.len_hint().or(file_poses).unwrap_or(0);
+    let (write_results, results_note) = results_csv_wanted(opts.results_csv, Some(whole * lines.len()));
     notes.extend(results_note);
     // A shard: its range of the whole, its poses numbered from the range's start.
-    let range = opts.shard.as_ref().map(|s| s.shard.range(whole.unwrap_or(0)));
+    let range = opts.shard.as_ref().map(|s| s.shard.range(whole));
     if let (Some(run), Some(r)) = (&opts.shard, &range) {
         source = source.window(r.clone());
         notes.push(format!(
             "shard {}: poses {}..{} of {} (no plots: musclewrap merge draws the whole's)",
-            run.shard,
-            r.start,
-            r.end,
-            whole.unwrap_or(0)
+            run.shard, r.start, r.end, whole
         ));
     }
     let first_pose = range.as_ref().map_or(0, |r| r.start);
@@ -327,7 +324,7 @@ pub fn run(
         Ok(())
     })?;
     let eval_seconds = t_eval.elapsed().as_secs_f64();
-    if whole == Some(0) || (n == 0 && opts.shard.is_none()) {
+    if whole == 0 {
         return Err(Error::Poses {
             source_name: opts.model_source.clone(),
             message: "no poses to evaluate (an empty pose file or grid)".into(),
@@ -388,7 +385,7 @@ pub fn run(
             count: run.shard.count,
             first_pose: range.start,
             poses: n,
-            total_poses: whole.unwrap_or(0),
+            total_poses: whole,
             source,
             model: ModelRecord {
                 argument: run.model_argument.clone(),

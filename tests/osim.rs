@@ -282,3 +282,22 @@ fn opensim_4_5_obstacle_sets_differ_as_the_report_says() {
     }
     assert!(wrapped > 40, "{wrapped} cylinder path-poses wrapped");
 }
+
+/// The straight-line model (`--straight`) of a DAS3 path over OpenSim's wraps is the straight
+/// line through its points: no wrap is left on it (its wraps' ranges name elements it no longer
+/// has).
+#[test]
+fn the_straight_line_model_of_a_wrapping_path_does_not_wrap() {
+    let Some(path) = das3() else { return };
+    let (model, _) = osim::load(&path, osim::Options::default()).unwrap();
+    let q = model.default_pose();
+    let frames = body_frames(&model, &q);
+    let lines: Vec<_> = model.lines().into_iter().filter(|l| !l.wraps.is_empty()).collect();
+    assert!(!lines.is_empty(), "DAS3 has paths over wraps");
+    for line in &lines {
+        let straight = line.straight();
+        assert!(straight.wraps.is_empty());
+        let r = musclewrap::evaluate::evaluate_line(&model, &straight, &q, &frames);
+        assert_eq!(r.status, musclewrap::Status::Straight, "{:?}", model.muscles[line.muscle].name);
+    }
+}

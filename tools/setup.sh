@@ -10,5 +10,6 @@ if ! python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))'; then
 fi
 python3 -m venv .venv
 .venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
-.venv/bin/pip install --quiet --disable-pip-version-check ./python
+# Built by the pinned maturin just installed (no isolated build fetching another).
+PATH="$PWD/.venv/bin:$PATH" .venv/bin/pip install --quiet --disable-pip-version-check --no-build-isolation ./python
 echo "set up: target/release/musclewrap, and .venv with the Python module (.venv/bin/python -c 'import musclewrap')"

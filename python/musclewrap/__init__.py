@@ -151,10 +151,10 @@ def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
     chunk's, once each (a range warning counts that chunk's poses).
 
     Raises ValueError for an empty sequence, or evaluations that cannot be one: of another
-    model (``Model.fingerprint``), other lines,
-    coordinates or moment-arm coordinates, angles in degrees in one and radians in another, the
-    rhythm in one and not another, or lines run on other devices (float32 in one, float64 in
-    another), naming the first that differs.
+    model (``Model.fingerprint``: other lines or coordinates among it), other moment-arm
+    coordinates, angles in degrees in one and radians in another, the rhythm in one and not
+    another, or lines run on other devices or kernels (float32 in one, float64 in another),
+    naming the first that differs.
     """
     evaluations = list(evaluations)
     if not evaluations:
@@ -164,7 +164,8 @@ def concatenate(evaluations: Sequence[Evaluation]) -> Evaluation:
             raise TypeError(f"concatenate: evaluations[{k}] is a {type(e).__name__}, not a musclewrap.Evaluation")
     first = evaluations[0]
     for k, e in enumerate(evaluations[1:], start=1):
-        for what in ("model_fingerprint", "lines", "coordinates", "moment_arm_coordinates", "degrees", "on_gpu", "gpu_kernel"):
+        # One model's fingerprint means its lines and coordinates too.
+        for what in ("model_fingerprint", "moment_arm_coordinates", "degrees", "on_gpu", "gpu_kernel"):
             if getattr(e, what) != getattr(first, what):
                 raise ValueError(
                     f"concatenate: evaluations[{k}].{what} is {getattr(e, what)!r}, evaluations[0]'s "
@@ -263,7 +264,7 @@ class Model:
     @property
     def coordinate_names(self) -> List[str]:
         """The coordinates' names, in the model's order (the columns of a pose array)."""
-        return [c["name"] for c in self._inner.coordinates]
+        return self._inner.coordinate_names
 
     @property
     def lines(self) -> List[Dict[str, Any]]:

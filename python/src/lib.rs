@@ -9,10 +9,11 @@ use std::sync::{Arc, Mutex};
 use musclewrap::evaluate::gpu::cases::CasePipelines;
 use musclewrap::evaluate::gpu::GpuContext;
 use musclewrap::evaluate::{Collected, DeviceChoice, Evaluator};
-use musclewrap::model::file::{check_grid, grid_axis, RawGridAxis};
-use musclewrap::model::{file, osim, CoordinateKind, GridAxis, Model as RustModel};
+use musclewrap::model::file::check_grid;
+use musclewrap::model::source::{self, Loaded, ModelKind};
+use musclewrap::model::{osim, CoordinateKind, GridAxis, Model as RustModel};
 use musclewrap::output::jsonl::{error_json, eval_cases, parse_case};
-use musclewrap::poses::{out_of_range, ArrayRows, Grid, PoseSource};
+use musclewrap::poses::{out_of_range, stepped_axis, ArrayRows, Grid, PoseSource};
 use musclewrap::Error;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray2};
@@ -51,29 +52,12 @@ fn py_err(e: Error) -> PyErr {
     }
 }
 
-/// How the model was made, so that a pickled one is made again the same way.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Embedded,
-    Toml,
-    Osim,
-}
-
-impl Kind {
-    fn as_str(self) -> &'static str {
-        match self {
-            Kind::Embedded => "embedded",
-            Kind::Toml => "toml",
-            Kind::Osim => "osim",
-        }
-    }
-}
-
 /// A model and what it was made from (its text, for files: a pickled model needs no file).
 #[pyclass(frozen, module = "musclewrap._musclewrap", name = "Model")]
 struct PyModel {
     model: Arc<RustModel>,
-    kind: Kind,
+    /// How it was made, so that a pickled one is made again the same way.
+    kind: ModelKind,
     /// The embedded model's name, or the file as the user gave it.
     source: String,
     /// A file's text (empty for an embedded model).
@@ -88,32 +72,18 @@ struct PyModel {
 /// What [`PyModel::_rebuild`] takes: the kind, the source, a file's text, `skip_unsupported`.
 type Recipe = (String, String, String, bool);
 
-const EMBEDDED: [&str; 2] = ["k2_shoulder", "garner_elbow"];
-
 impl PyModel {
-    fn build(kind: Kind, source: String, text: String, skip_unsupported: bool) -> Result<PyModel, Error> {
-        let (model, notes) = match kind {
-            Kind::Embedded => match source.as_str() {
-                "k2_shoulder" => (file::k2_shoulder()?, Vec::new()),
-                "garner_elbow" => (file::garner_elbow()?, Vec::new()),
-                other => {
-                    return Err(Error::invalid(
-                        "name_or_path",
-                        other,
-                        format!(
-                            "neither a model file nor an embedded model (the embedded ones: {})",
-                            EMBEDDED.join(", ")
-                        ),
-                    ))
-                }
-            },
-            Kind::Toml => (file::from_str(&text, &source)?, Vec::new()),
-            Kind::Osim => {
-                let (model, import) = osim::from_str(&text, &source, osim::Options { skip_unsupported })?;
-                let differences = import.differences.iter().map(|d| format!("differs from OpenSim: {d}"));
-                (model, import.notes.iter().cloned().chain(differences).collect())
-            }
-        };
+    fn build(kind: ModelKind, source: String, text: String, skip_unsupported: bool) -> Result<PyModel, Error> {
+        PyModel::of(
+            source::from_text(kind, &source, text, osim::Options { skip_unsupported })?,
+            source,
+            skip_unsupported,
+        )
+    }
+
+    fn of(loaded: Loaded, source: String, skip_unsupported: bool) -> Result<PyModel, Error> {
+        let Loaded { model, kind, text, notes, differences } = loaded;
+        let notes = notes.into_iter().chain(differences.iter().map(|d| format!("differs from OpenSim: {d}"))).collect();
         let fingerprint = model.fingerprint();
         Ok(PyModel { model: Arc::new(model), kind, source, text, skip_unsupported, notes, fingerprint })
     }
@@ -285,28 +255,16 @@ impl PyModel {
     #[pyo3(signature = (name_or_path, skip_unsupported = false))]
     fn load(name_or_path: std::path::PathBuf, skip_unsupported: bool) -> PyResult<PyModel> {
         let source = name_or_path.to_string_lossy().into_owned();
-        // As the command line reads MODEL: an embedded name first; a name that is no file, has
-        // no extension and no folder is taken for a misspelt embedded one.
-        let bare = name_or_path.components().count() == 1 && name_or_path.extension().is_none();
-        if EMBEDDED.contains(&source.as_str()) || (bare && !name_or_path.exists()) {
-            return PyModel::build(Kind::Embedded, source, String::new(), false).map_err(py_err);
-        }
-        let text = std::fs::read_to_string(&name_or_path)
-            .map_err(|source_err| py_err(Error::Io { path: source.clone(), source: source_err }))?;
-        let osim = name_or_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("osim"));
-        let kind = if osim { Kind::Osim } else { Kind::Toml };
-        PyModel::build(kind, source, text, skip_unsupported).map_err(py_err)
+        // As the command line reads MODEL (the library's one rule).
+        let loaded = source::load_named(&source, "name_or_path", osim::Options { skip_unsupported }).map_err(py_err)?;
+        PyModel::of(loaded, source, skip_unsupported).map_err(py_err)
     }
 
     /// Makes a model again from what [`PyModel::__reduce__`] kept.
     #[staticmethod]
     fn _rebuild(kind: &str, source: String, text: String, skip_unsupported: bool) -> PyResult<PyModel> {
-        let kind = match kind {
-            "embedded" => Kind::Embedded,
-            "toml" => Kind::Toml,
-            "osim" => Kind::Osim,
-            other => return Err(PyValueError::new_err(format!("kind = {other:?}: not a kind of model source"))),
-        };
+        let kind = ModelKind::parse(kind)
+            .ok_or_else(|| PyValueError::new_err(format!("kind = {kind:?}: not a kind of model source")))?;
         PyModel::build(kind, source, text, skip_unsupported).map_err(py_err)
     }
 
@@ -331,6 +289,11 @@ impl PyModel {
     #[getter]
     fn fingerprint(&self) -> String {
         self.fingerprint.clone()
+    }
+
+    #[getter]
+    fn coordinate_names(&self) -> Vec<String> {
+        self.model.coordinates.iter().map(|c| c.name.clone()).collect()
     }
 
     #[getter]
@@ -465,8 +428,8 @@ impl PyModel {
             Some(axes) => axes
                 .into_iter()
                 .map(|(coordinate, start, stop, step)| {
-                    let raw = RawGridAxis { coordinate, start, stop, step: Some(step), count: None };
-                    grid_axis(&self.model, &raw).map_err(|m| PyValueError::new_err(format!("grid: {m}")))
+                    stepped_axis(&self.model, &coordinate, start, stop, step)
+                        .map_err(|m| PyValueError::new_err(format!("grid: {m}")))
                 })
                 .collect::<PyResult<_>>()?,
         };

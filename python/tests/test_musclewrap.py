@@ -255,6 +255,9 @@ def test_bad_input_raises_an_exception_that_names_it(k2, tmp_path):
         mw.Model.load(tmp_path / "missing.toml")
     with pytest.raises(ValueError, match="the embedded ones: k2_shoulder, garner_elbow"):
         mw.Model.load("k3_shoulder")
+    # As the command line reads MODEL: a missing path without an extension, in a folder too.
+    with pytest.raises(ValueError, match="the embedded ones: k2_shoulder, garner_elbow"):
+        mw.Model.load(tmp_path / "k3_shoulder")
     bad = tmp_path / "bad.toml"
     bad.write_text('[model]\nname = "x"\nunits = "m"\n\n[[body]]\nname = "b"\nparent = "nowhere"\n')
     with pytest.raises(mw.ModelError, match="bad.toml"):

@@ -49,22 +49,10 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     }
     let opts = MergeOptions { out_dir: args.out.clone(), check: args.check, chunk_poses: 16_384 };
     let report = crate::merge::run(&model, &shards, &opts)?;
-    let c = &report.check;
     println!("model        {} ({model_source})", model.name);
     println!("shards       {}", report.shards);
     println!("poses        {}", report.poses);
     println!("lines        {}", report.lines);
-    println!(
-        "check        {} samples, max |dL| {:.3e} {}, {} failures",
-        c.samples,
-        c.max_error,
-        model.units.as_str(),
-        c.failures
-    );
-    println!("files        {}", args.out.display());
-    println!("{}", report.summary["plots"].as_str().unwrap_or(""));
-    for e in &c.examples {
-        eprintln!("musclewrap: check failed: {e}");
-    }
-    Ok(if c.failures == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    super::sweep::print_check_and_files(&report.check, &model, &args.out, &report.summary);
+    Ok(if report.check.failures == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

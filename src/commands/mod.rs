@@ -11,36 +11,22 @@ pub mod merge;
 pub mod sweep;
 
 use crate::error::Result;
-use crate::model::{file, osim, Model};
+use crate::model::{osim, source, Model};
 
 /// A model by name: `k2_shoulder` or `garner_elbow` (embedded), else a file, TOML or OpenSim's
-/// .osim; with the label the reports give it. What the OpenSim reader noted is printed.
+/// .osim ([`source::ModelKind::of`]); with the label the reports give it. What the OpenSim
+/// reader noted is printed.
 pub fn load_model(name: &str, options: osim::Options) -> Result<(Model, String)> {
-    match name {
-        "k2_shoulder" => Ok((file::k2_shoulder()?, "embedded k2_shoulder".into())),
-        "garner_elbow" => Ok((file::garner_elbow()?, "embedded garner_elbow".into())),
-        path if is_osim(path) => {
-            let (model, import) = osim::load(std::path::Path::new(path), options)?;
-            for note in &import.notes {
-                eprintln!("note: {note}");
-            }
-            for d in &import.differences {
-                eprintln!("differs from OpenSim: {d}");
-            }
-            Ok((model, path.to_string()))
-        }
-        path if !std::path::Path::new(path).exists() && std::path::Path::new(path).extension().is_none() => {
-            Err(crate::error::Error::invalid(
-                "MODEL",
-                path,
-                "neither a model file nor an embedded model (the embedded ones: k2_shoulder, garner_elbow)",
-            ))
-        }
-        path => Ok((file::load(std::path::Path::new(path))?, path.to_string())),
+    let loaded = source::load_named(name, "MODEL", options)?;
+    for note in &loaded.notes {
+        eprintln!("note: {note}");
     }
-}
-
-/// Whether a model file is OpenSim's (by its extension, `.osim`).
-pub fn is_osim(path: &str) -> bool {
-    std::path::Path::new(path).extension().is_some_and(|e| e.eq_ignore_ascii_case("osim"))
+    for d in &loaded.differences {
+        eprintln!("differs from OpenSim: {d}");
+    }
+    let label = match loaded.kind {
+        source::ModelKind::Embedded => format!("embedded {name}"),
+        _ => name.to_string(),
+    };
+    Ok((loaded.model, label))
 }

@@ -8,9 +8,9 @@ use crate::error::{Error, Result};
 use crate::evaluate::DeviceChoice;
 use crate::model::file::check_grid;
 use crate::model::{osim, Model};
+use crate::output::check::CheckStats;
 use crate::output::files::check_writable;
-use crate::poses::Shard;
-use crate::poses::{out_of_range, parse_grid_arg};
+use crate::poses::{out_of_range, parse_grid_arg, Shard};
 use crate::sweep::{Event, PoseInput, ShardRun, SweepOptions, SweepReport};
 
 /// Arguments of `musclewrap sweep`.
@@ -252,7 +252,19 @@ impl Progress {
 /// The closing table, and the check's failures on standard error.
 fn print_report(report: &SweepReport, model: &Model, model_source: &str, out: &std::path::Path) {
     let evals = report.poses * report.lines;
-    let c = &report.check;
+    println!("model        {} ({model_source})", model.name);
+    println!("poses        {}", report.poses);
+    println!("lines        {}", report.lines);
+    println!("evaluations  {evals}");
+    println!("time         {:.3} s", report.seconds);
+    println!("evals/s      {:.3e}", evals as f64 / report.seconds.max(1e-9));
+    println!("adapter      {}", report.adapter);
+    print_check_and_files(&report.check, model, out, &report.summary);
+}
+
+/// The closing table's last rows (the check, the folder, the plots), and the check's failures
+/// on standard error: a sweep's and a merge's.
+pub fn print_check_and_files(c: &CheckStats, model: &Model, out: &std::path::Path, summary: &serde_json::Value) {
     let check = if c.samples == 0 {
         "off".to_string()
     } else {
@@ -266,16 +278,9 @@ fn print_report(report: &SweepReport, model: &Model, model_source: &str, out: &s
             c.failures
         )
     };
-    println!("model        {} ({model_source})", model.name);
-    println!("poses        {}", report.poses);
-    println!("lines        {}", report.lines);
-    println!("evaluations  {evals}");
-    println!("time         {:.3} s", report.seconds);
-    println!("evals/s      {:.3e}", evals as f64 / report.seconds.max(1e-9));
-    println!("adapter      {}", report.adapter);
     println!("check        {check}");
     println!("files        {}", out.display());
-    println!("{}", report.summary["plots"].as_str().unwrap_or(""));
+    println!("{}", summary["plots"].as_str().unwrap_or(""));
     for e in &c.examples {
         eprintln!("musclewrap: check failed: {e}");
     }

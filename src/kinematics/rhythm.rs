@@ -53,7 +53,7 @@ fn ellipsoid_radius(c: &crate::model::rhythm::Contact, x_in_thorax: &Vector3<f64
 
 /// The rhythm's rest numbers at the model's default pose, computed once.
 fn rest(model: &Model, r: &Rhythm) -> Rest {
-    *r.rest_cache.get_or_init(|| rest_at_default(model, r))
+    *r.rest_cache.0.get_or_init(|| rest_at_default(model, r))
 }
 
 fn rest_at_default(model: &Model, r: &Rhythm) -> Rest {

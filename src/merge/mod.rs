@@ -2,7 +2,7 @@
 //! job array) joined into the folder that one sweep over all the poses writes. The .npy arrays
 //! and results.csv are the shards' concatenated in pose order, byte for byte what the single
 //! run writes (a pose's answer does not depend on the poses around it: there is no warm start
-//! along the poses); lines.csv is the shards' own (the same in each); the check and the plots
+//! along the poses); lines.csv is the model's (each shard's checked to be it); the check and the plots
 //! are of the whole, made from the merged arrays; summary.json is a single run's summary with
 //! a `"merged"` section naming the shards.
 //!
@@ -58,26 +58,20 @@ pub struct MergeReport {
     pub summary: Value,
 }
 
-/// The shards' results.csv one after another, the header once.
+/// The shards' results.csv one after another, the header (one in all: [`check_against`]) once.
 fn join_csv(shards: &[ShardDir], out: &Path) -> Result<Partial> {
     use std::io::{BufRead, Write};
     let target = Partial::new(out);
     let file = std::fs::File::create(target.partial()).map_err(|e| target.error(e))?;
     let mut writer = std::io::BufWriter::new(file);
-    let mut header: Option<Vec<u8>> = None;
-    for s in shards {
+    for (k, s) in shards.iter().enumerate() {
         let path = s.dir.join("results.csv");
         let io = |source| Error::Io { path: path.display().to_string(), source };
         let mut reader = std::io::BufReader::new(std::fs::File::open(&path).map_err(io)?);
-        let mut line = Vec::new();
-        reader.read_until(b'\n', &mut line).map_err(io)?;
-        match &header {
-            None => {
-                writer.write_all(&line).map_err(|e| target.error(e))?;
-                header = Some(line);
-            }
-            Some(h) if *h != line => return Err(s.error("results.csv: its header differs from the first shard's")),
-            Some(_) => {}
+        let mut header = Vec::new();
+        reader.read_until(b'\n', &mut header).map_err(io)?;
+        if k == 0 {
+            writer.write_all(&header).map_err(|e| target.error(e))?;
         }
         std::io::copy(&mut reader, &mut writer).map_err(|e| target.error(e))?;
     }
@@ -112,13 +106,13 @@ pub fn run(model: &Model, shards: &[ShardDir], opts: &MergeOptions) -> Result<Me
     let settings = &record.settings;
     let mut plots = Plots::new(model, &lines, swept, record.grid.as_deref(), total, settings.plots, settings.straight)?;
     let mut check = Check::new(opts.check.unwrap_or(settings.check));
+    // The merged arrays, still under their temporary names.
     let staged_path = |name: &str| {
         let p = staged.iter().find(|p| p.path().file_name().is_some_and(|f| f == name));
         p.map(|p| p.partial().to_path_buf()).unwrap_or_default()
     };
     let paths = ["lengths.npy", "status.npy", "flags.npy", "moment_arms.npy", "poses.npy"].map(staged_path);
-    let paths = [0, 1, 2, 3, 4].map(|k| paths[k].as_path());
-    replay::replay(model, paths, total, lines.len(), swept.len(), opts.chunk_poses, |chunk| {
+    replay::replay(model, &paths, total, lines.len(), swept.len(), opts.chunk_poses, |chunk| {
         check.offer(&chunk);
         plots.push(&chunk)
     })?;

@@ -49,15 +49,15 @@ fn take<T>(values: &mut Values<T>, n: usize, out: &mut Vec<T>, path: &Path) -> R
 /// arms and poses, in that order) chunk by chunk, `chunk` poses at most each.
 pub fn replay(
     model: &Model,
-    paths: [&Path; 5],
+    paths: &[std::path::PathBuf; 5],
     poses: usize,
     n_lines: usize,
     n_moments: usize,
     chunk: usize,
     mut sink: impl FnMut(Chunk<'_>) -> Result<()>,
 ) -> Result<()> {
-    let (mut lengths, mut arms, mut qs) = (floats(paths[0])?, floats(paths[3])?, floats(paths[4])?);
-    let (mut status, mut flags) = (bytes(paths[1])?, bytes(paths[2])?);
+    let (mut lengths, mut arms, mut qs) = (floats(&paths[0])?, floats(&paths[3])?, floats(&paths[4])?);
+    let (mut status, mut flags) = (bytes(&paths[1])?, bytes(&paths[2])?);
     let n_c = model.coordinates.len();
     let factors: Vec<f64> = model.coordinates.iter().map(|c| c.kind.from_file_factor()).collect();
     let mut q = Vec::new();
@@ -65,11 +65,11 @@ pub fn replay(
     while first < poses {
         let n = chunk.max(1).min(poses - first);
         let mut batch = Batch { n_poses: n, n_lines, n_moments, ..Batch::default() };
-        take(&mut lengths, n * n_lines, &mut batch.lengths, paths[0])?;
-        take(&mut status, n * n_lines, &mut batch.status, paths[1])?;
-        take(&mut flags, n * n_lines, &mut batch.flags, paths[2])?;
-        take(&mut arms, n * n_lines * n_moments, &mut batch.moment_arms, paths[3])?;
-        take(&mut qs, n * n_c, &mut q, paths[4])?;
+        take(&mut lengths, n * n_lines, &mut batch.lengths, &paths[0])?;
+        take(&mut status, n * n_lines, &mut batch.status, &paths[1])?;
+        take(&mut flags, n * n_lines, &mut batch.flags, &paths[2])?;
+        take(&mut arms, n * n_lines * n_moments, &mut batch.moment_arms, &paths[3])?;
+        take(&mut qs, n * n_c, &mut q, &paths[4])?;
         for (i, v) in q.iter_mut().enumerate() {
             *v *= factors[i % n_c];
         }

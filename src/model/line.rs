@@ -70,10 +70,12 @@ pub struct Line {
 }
 
 impl Line {
-    /// The line with its obstacles removed: the straight-line model of Garner & Pandy's Figs 8-9.
+    /// The line with its obstacles removed, OpenSim's wraps too: the straight-line model of
+    /// Garner & Pandy's Figs 8-9.
     pub fn straight(&self) -> Line {
         let mut l = self.clone();
         l.elements.retain(|e| matches!(e, LineElement::Point(_)));
+        l.wraps.clear();
         l
     }
 

@@ -13,6 +13,7 @@ mod muscle;
 mod obstacle;
 pub mod osim;
 pub mod rhythm;
+pub mod source;
 
 pub use coordinate::{Coordinate, CoordinateKind, Coupler, GridAxis};
 pub use function::Function;
@@ -98,16 +99,12 @@ pub struct Body {
 
 impl Model {
     /// A fingerprint of the model as musclewrap read it (every body, joint, obstacle, muscle and
-    /// number, exactly, as its `Debug` text gives them): shards merge only when theirs agree.
-    /// The rhythm's rest cache, filled on first use, is left out.
+    /// number, exactly, as its `Debug` text gives them; caches print nothing): shards merge
+    /// only when theirs agree.
     pub fn fingerprint(&self) -> String {
         use std::fmt::Write;
-        let mut model = self.clone();
-        if let Some(r) = model.rhythm.as_mut() {
-            r.rest_cache = Default::default();
-        }
         let mut h = crate::numeric::Fnv1a::default();
-        write!(h, "{model:?}").expect("hashing a model cannot fail");
+        write!(h, "{self:?}").expect("hashing a model cannot fail");
         h.hex()
     }
 
@@ -208,7 +205,7 @@ mod tests {
         let rule = crate::kinematics::PoseRule::new(&model, &model.rhythm.as_ref().unwrap().drivers);
         let mut pose = model.default_pose();
         crate::kinematics::complete_pose(&model, &rule, &mut pose).expect("the rhythm runs");
-        assert!(model.rhythm.as_ref().unwrap().rest_cache.get().is_some());
+        assert!(model.rhythm.as_ref().unwrap().rest_cache.0.get().is_some());
         assert_eq!(model.fingerprint(), before);
         let mut other = model.clone();
         other.coordinates[0].default += 1e-12;

@@ -87,7 +87,18 @@ pub struct Rhythm {
     pub contact: Option<Contact>,
     /// The rest pose's numbers, computed on first use from the model's default pose (the
     /// kinematics stop fills it; the model never changes after it is built).
-    pub rest_cache: std::sync::OnceLock<Rest>,
+    pub rest_cache: RestCache,
+}
+
+/// A rhythm's rest numbers once computed: a cache, not part of the model, so that its `Debug`
+/// (and the model's fingerprint, [`super::Model::fingerprint`]) is the same filled or not.
+#[derive(Clone, Default)]
+pub struct RestCache(pub std::sync::OnceLock<Rest>);
+
+impl std::fmt::Debug for RestCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("RestCache")
+    }
 }
 
 /// What the rhythm takes from the rest pose: C0 and S0 (radians, Y-Z-X in the thorax), the

@@ -119,14 +119,26 @@ pub fn parse_grid_arg(model: &Model, arg: &str) -> Result<GridAxis> {
         return Err(bad("expected NAME=START:STOP:STEP".into()));
     }
     let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("\"{s}\" is not a number")));
+    stepped_axis(model, name, num(parts[0])?, num(parts[1])?, num(parts[2])?).map_err(bad)
+}
+
+/// The grid axis over coordinate `name` from `start` to `stop` in steps of `step` (degrees for
+/// an angle), as `--grid` and the Python module's `grid=` give it; why not, where it cannot be.
+pub fn stepped_axis(
+    model: &Model,
+    name: &str,
+    start: f64,
+    stop: f64,
+    step: f64,
+) -> std::result::Result<GridAxis, String> {
     let raw = crate::model::file::RawGridAxis {
         coordinate: name.trim().to_string(),
-        start: num(parts[0])?,
-        stop: num(parts[1])?,
-        step: Some(num(parts[2])?),
+        start,
+        stop,
+        step: Some(step),
         count: None,
     };
-    crate::model::file::grid_axis(model, &raw).map_err(bad)
+    crate::model::file::grid_axis(model, &raw)
 }
 
 /// The grid axes whose values leave their coordinate's range, with a message each.

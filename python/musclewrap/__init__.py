@@ -211,7 +211,9 @@ class Model:
         ``skip_unsupported`` (OpenSim models) leaves out of the paths the wrap objects musclewrap
         cannot wrap (with a note each, ``model.notes``) instead of refusing the model.
 
-        A name is read as the command line reads MODEL: an embedded name first, then a file.
+        A name is read as the command line reads MODEL: an embedded name first, then a file
+        (``.osim`` OpenSim's, any other extension musclewrap's TOML); a path that is not there
+        and has no extension is taken for a misspelt embedded name.
 
         Raises FileNotFoundError for a missing file, ModelError (a ValueError) for a model that
         is not valid, naming the file and the line, ValueError for an unknown embedded name.
